@@ -1,0 +1,129 @@
+"""Contact with the floor: impacts (eqs. 10-13), sliding along the collision line
+(Fig. 3), its end at a cusp or at lift-off.
+
+Units: g = 1, m = 1, half-diagonal = 1.
+
+Sliding on corner (j1, j2) keeps that corner on the floor. Measured from the
+corner's peak theta_p = -j1 pi/2 - j2 beta (where its diagonal stands vertical),
+phi = theta - theta_p gives the contact geometry the same form for every corner:
+Z = cos(phi), lever arm y = sin(phi). With no friction energy is conserved, so
+theta_dot^2 = 2 (E - Z) / (y^2 + k^2) and the end point follows without time
+integration. The normal force obeys N (1 + y^2/k^2) = 1 - Z theta_dot^2; it
+vanishes at Z = Z_lift = E - sqrt(E^2 - 1 - k^2) (a root of
+2 Z (E - Z) = y^2 + k^2 with y^2 = 1 - Z^2). The paper states the normal force
+never vanishes; that holds only for E < 1 + k^2/2, so lift-off is detected and
+followed by free flight.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .codes import CUSP, FLIGHT, LIFTOFF
+from .flight import TWO_PI, corner_signs, reduce_angle
+from .params import (C_CUSPS, C_LIFTOFFS, P_BETA, P_K2, P_WITH_TIME, S_CORNER, S_MODE,
+                     S_OMEGA, S_T, S_THETA, S_V, S_Z)
+
+HALF_PI = 0.5 * math.pi
+QUARTER_PI = 0.25 * math.pi
+
+# Gauss-Legendre nodes for the sliding time (reported only; never used by the dynamics).
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
+
+
+@njit(cache=True, inline="always")
+def energy(state, k2):
+    """Mechanical energy, eq. (2): E = Z + V^2/2 + k^2 omega^2/2."""
+    v, om = state[S_V], state[S_OMEGA]
+    return state[S_Z] + 0.5 * v * v + 0.5 * k2 * om * om
+
+
+@njit(cache=True, inline="always")
+def apply_impulse(state, y, u, k2, e):
+    """Impact at a corner with lever arm y and vertical velocity u < 0, eqs. (10)-(11).
+
+    With restitution e the corner leaves with u'' = -e u; e = 0 is the plastic
+    projection that starts sliding. The energy change is eq. (13).
+    """
+    f = (1.0 + e) * u / (k2 + y * y)
+    state[S_V] -= k2 * f          # eq. (10)
+    state[S_OMEGA] -= y * f       # eq. (11)
+
+
+@njit(cache=True)
+def _slide_time(e, k2, phi0, phi1):
+    """Elapsed sliding time, int |dphi| sqrt((sin^2 phi + k^2) / (2 (E - cos phi))).
+
+    Split at phi = 0, where the integrand peaks when E is close to 1.
+    """
+    lo, hi = min(phi0, phi1), max(phi0, phi1)
+    total = 0.0
+    cuts = (lo, 0.0, hi) if lo < 0.0 < hi else (lo, hi, hi)
+    for s in range(2):
+        a, b = cuts[s], cuts[s + 1]
+        if b <= a:
+            continue
+        half, mid = 0.5 * (b - a), 0.5 * (b + a)
+        acc = 0.0
+        for i in range(_GL_X.shape[0]):
+            p = mid + half * _GL_X[i]
+            sp = math.sin(p)
+            acc += _GL_W[i] * math.sqrt((sp * sp + k2) / (2.0 * (e - math.cos(p))))
+        total += half * acc
+    return total
+
+
+@njit(cache=True)
+def slide(state, counters, params):
+    """Slide on the contact corner to the end of its collision-line segment (Fig. 3).
+
+    Returns LIFTOFF where the normal force vanishes first, otherwise CUSP at
+    theta = n pi/2, where the paper lets the corner coming into contact strike
+    (the strike is found by the next flight search as a zero-time impact).
+    Sets the mode back to FLIGHT either way.
+    """
+    beta, k2 = params[P_BETA], params[P_K2]
+    c = int(state[S_CORNER])
+    j1, j2 = corner_signs(c)
+    e = energy(state, k2)
+    theta0 = state[S_THETA]
+    sigma = 1.0 if state[S_OMEGA] >= 0.0 else -1.0
+
+    # peak-relative coordinate, wrapped to (-pi, pi], clamped to the corner's segment
+    phi0 = theta0 - (-j1 * HALF_PI - j2 * beta)
+    phi0 -= TWO_PI * math.floor((phi0 + math.pi) / TWO_PI)
+    seg_lo = j2 * (beta - QUARTER_PI) - QUARTER_PI
+    seg_hi = seg_lo + HALF_PI
+    phi0 = min(max(phi0, seg_lo), seg_hi)
+
+    dist = (seg_hi - phi0) if sigma > 0.0 else (phi0 - seg_lo)
+    event = CUSP
+    k1 = 1.0 + k2
+    if e * e > k1 and sigma * phi0 < 0.0:      # approaching the peak: Z rises
+        z_lift = k1 / (e + math.sqrt(e * e - k1))
+        if z_lift < 1.0:
+            d_lift = sigma * (-sigma * math.acos(z_lift) - phi0)
+            if d_lift < 0.0:
+                d_lift = 0.0                   # already past it: lifts off at once
+            if d_lift < dist:
+                dist = d_lift
+                event = LIFTOFF
+
+    phi1 = phi0 + sigma * dist
+    z = math.cos(phi1)
+    y = math.sin(phi1)
+    rate = sigma * math.sqrt(max(2.0 * (e - z), 0.0) / (y * y + k2))
+    if params[P_WITH_TIME] != 0.0 and dist > 0.0:
+        state[S_T] += _slide_time(e, k2, phi0, phi1)
+    state[S_THETA] = theta0 + sigma * dist
+    reduce_angle(state)
+    state[S_Z] = z
+    state[S_V] = -y * rate                     # the contact corner keeps U = 0
+    state[S_OMEGA] = rate
+    state[S_MODE] = FLIGHT
+    if event == LIFTOFF:
+        counters[C_LIFTOFFS] += 1
+    else:
+        counters[C_CUSPS] += 1
+    return event

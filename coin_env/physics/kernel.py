@@ -1,0 +1,210 @@
+"""The event loop: ``next_event`` advances one toss to its next event; ``toss`` loops
+over it; ``toss_batch`` runs many tosses in parallel. Every path (batch, trace,
+Gymnasium env) calls these same compiled functions.
+
+Units: g = 1, m = 1, half-diagonal = 1 (paper, Sec. II).
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .codes import (BUDGET, EDGE, FIXED, FLIGHT, HEADS, IMPACT, LAUNCH, SLIDE_START, SLIDING,
+                    TAILS, TRUNCATED)
+from .flight import (advance, corner_geometry, corner_signs, drop_to_unit_height, lift_window,
+                     next_root)
+from .impact import apply_impulse, energy, slide
+from .params import (C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, N_COUNTERS, N_STATE,
+                     P_BETA, P_CONTACT_TOL, P_COSB, P_GAMMA, P_K2, P_MAX_ITER, P_SINB,
+                     P_SLIDE_TOL, S_CORNER, S_MODE, S_OMEGA, S_T, S_THETA, S_TURNS, S_V, S_Z)
+
+# trace columns
+L_T, L_Z, L_V, L_THETA, L_OMEGA, L_EVENT, L_CORNER, L_ENERGY = range(8)
+N_LOG = 8
+
+# Corners farther than this from the floor never get the lift window (it only helps near contact).
+_NEAR = 1e-6
+
+
+@njit(cache=True)
+def init_state(state, counters, z, v, theta, omega):
+    """Fill a state vector with a launch (Z_d, V_d, theta_d, omega_d) and zero the counters."""
+    state[S_T] = 0.0
+    state[S_Z] = z
+    state[S_V] = v
+    state[S_THETA] = theta
+    state[S_OMEGA] = omega
+    state[S_TURNS] = 0.0
+    state[S_MODE] = FLIGHT
+    state[S_CORNER] = -1.0
+    counters[:] = 0
+    from_theta = theta
+    if from_theta >= 2.0 * math.pi or from_theta < 0.0:
+        n = math.floor(from_theta / (2.0 * math.pi))
+        state[S_THETA] = from_theta - n * 2.0 * math.pi
+        state[S_TURNS] = n
+
+
+@njit(cache=True)
+def _flight(state, counters, params):
+    """Fly to the next contact (Case 1 / Case 2 of Sec. II) and resolve it.
+
+    Each Case-2 step is the smallest of the four corners' lower-bound roots of
+    eq. (7) (curvature bound eq. 8). A corner within ``contact_tol`` of the floor
+    is in contact if it approaches (U < -u_rest) or rests (|U| <= u_rest, with
+    u_rest = slide_tol sqrt(2E)) while the floor must push on it (free corner acceleration f'' = -1 + Z_c
+    omega^2 < 0, or f'' ~ 0 and f''' <= 0). An approaching corner gets an
+    impact (eqs. 10-11); a resting one starts sliding after its normal speed is
+    removed (the limit of the accumulating bounces of Fig. 3). A resting corner
+    that lifts is bounded by ``lift_window`` instead, so it never stalls the step.
+    """
+    sinb, cosb, k2 = params[P_SINB], params[P_COSB], params[P_K2]
+    tol = params[P_CONTACT_TOL]
+    max_iter = int(params[P_MAX_ITER])
+    vrest = params[P_SLIDE_TOL] * math.sqrt(2.0 * energy(state, k2))
+    for _ in range(max_iter):
+        counters[C_ITERATIONS] += 1
+        z = state[S_Z]
+        if z > 1.0:
+            drop_to_unit_height(state)                      # Case 1, eq. (9)
+            continue
+        v, om = state[S_V], state[S_OMEGA]
+        st, ct = math.sin(state[S_THETA]), math.cos(state[S_THETA])
+        curv = 0.5 * (1.0 + om * om)                        # eq. (8) bound
+        om2 = om * om
+        w4 = om2 * om2
+        eps2 = 1e-12 * (1.0 + om2)
+        step = math.inf
+        hit = -1
+        hit_u = 0.0
+        hit_y = 0.0
+        for c in range(4):
+            j1, j2 = corner_signs(c)
+            a, y = corner_geometry(z, st, ct, sinb, cosb, j1, j2)
+            u = v + y * om
+            if a <= _NEAR:
+                d2 = -1.0 + (z - a) * om2                   # f'' of the free corner
+                lifting = d2 > eps2 or (d2 >= -eps2 and -y * om * om2 > 0.0)
+                if a <= tol and (u < -vrest or (u <= vrest and not lifting)):
+                    if hit < 0 or u < hit_u:                # the fastest approach goes first
+                        hit, hit_u, hit_y = c, u, y
+                    continue
+                t = next_root(a, u, curv)
+                if lifting and u >= -vrest:
+                    t = max(t, lift_window(u, d2, -y * om * om2, w4))
+            else:
+                t = next_root(a, u, curv)                   # Case 2, eq. (7)
+            if t < step:
+                step = t
+        if hit >= 0:
+            state[S_CORNER] = hit
+            if hit_u < -vrest:
+                apply_impulse(state, hit_y, hit_u, k2, params[P_GAMMA])   # eqs. (10)-(11)
+                counters[C_IMPACTS] += 1
+                return IMPACT
+            apply_impulse(state, hit_y, hit_u, k2, 0.0)     # remove the residual normal speed
+            state[S_MODE] = SLIDING
+            counters[C_SLIDES] += 1
+            return SLIDE_START
+        advance(state, step)
+    return BUDGET
+
+
+@njit(cache=True)
+def next_event(state, counters, params):
+    """Advance a toss to its next event and return the event code (codes.py).
+
+    FIXED (E < 1, the stop rule of Sec. II) leaves the state unchanged.
+    """
+    if energy(state, params[P_K2]) < 1.0:
+        return FIXED
+    counters[C_EVENTS] += 1
+    if state[S_MODE] == SLIDING:
+        return slide(state, counters, params)
+    return _flight(state, counters, params)
+
+
+@njit(cache=True)
+def outcome(theta, beta):
+    """Heads, tails or edge from theta (Sec. II): edge if theta mod pi is within beta of pi/2."""
+    r = theta % math.pi
+    if abs(r - 0.5 * math.pi) < beta:
+        return EDGE
+    return HEADS if math.cos(theta) > 0.0 else TAILS
+
+
+@njit(cache=True, inline="always")
+def _record(log, n, state, event, k2):
+    log[n, L_T] = state[S_T]
+    log[n, L_Z] = state[S_Z]
+    log[n, L_V] = state[S_V]
+    log[n, L_THETA] = state[S_THETA] + 2.0 * math.pi * state[S_TURNS]
+    log[n, L_OMEGA] = state[S_OMEGA]
+    log[n, L_EVENT] = event
+    log[n, L_CORNER] = state[S_CORNER]
+    log[n, L_ENERGY] = energy(state, k2)
+
+
+@njit(cache=True)
+def toss(state, counters, params, max_events, log):
+    """Run one toss from ``state`` until the outcome is fixed or the budget is spent.
+
+    ``log`` is an (m, N_LOG) array: row 0 gets the launch and row n the n-th
+    event, as long as rows remain; m = 0 records nothing. Returns the outcome
+    code; TRUNCATED if ``max_events`` events (or one search's iterations) ran out.
+    Returns also the number of log rows written.
+    """
+    k2 = params[P_K2]
+    rows = 0
+    if log.shape[0] > 0:
+        _record(log, 0, state, LAUNCH, k2)
+        rows = 1
+    while True:
+        if counters[C_EVENTS] >= max_events and energy(state, k2) >= 1.0:
+            return TRUNCATED, rows
+        event = next_event(state, counters, params)
+        if rows < log.shape[0]:
+            _record(log, rows, state, event, k2)
+            rows += 1
+        if event == FIXED:
+            return outcome(state[S_THETA], params[P_BETA]), rows
+        if event == BUDGET:
+            return TRUNCATED, rows
+
+
+N_BATCH_COUNTS = 5   # impacts, slides, liftoffs, cusps, events
+N_FINAL = 5          # t, Z, V, theta (unwrapped), omega
+
+
+@njit(cache=True, parallel=True)
+def toss_batch(z, v, theta, omega, params, max_events):
+    """Run n tosses in parallel (chunks of 256 per thread task).
+
+    Returns outcomes (int8, (n,)), counters (int32, (n, 5): impacts, slides,
+    lift-offs, cusps, events) and final states (float64, (n, 5): t, Z, V,
+    unwrapped theta, omega).
+    """
+    n = theta.shape[0]
+    outcomes = np.empty(n, np.int8)
+    counts = np.empty((n, N_BATCH_COUNTS), np.int32)
+    final = np.empty((n, N_FINAL))
+    chunk = 256
+    n_chunks = (n + chunk - 1) // chunk
+    for ic in prange(n_chunks):
+        state = np.empty(N_STATE)
+        counters = np.zeros(N_COUNTERS, np.int64)
+        no_log = np.empty((0, N_LOG))
+        for i in range(ic * chunk, min(n, (ic + 1) * chunk)):
+            init_state(state, counters, z[i], v[i], theta[i], omega[i])
+            res, _ = toss(state, counters, params, max_events, no_log)
+            outcomes[i] = res
+            for j in range(N_BATCH_COUNTS - 1):
+                counts[i, j] = counters[C_IMPACTS + j]
+            counts[i, N_BATCH_COUNTS - 1] = counters[C_EVENTS]
+            final[i, 0] = state[S_T]
+            final[i, 1] = state[S_Z]
+            final[i, 2] = state[S_V]
+            final[i, 3] = state[S_THETA] + 2.0 * math.pi * state[S_TURNS]
+            final[i, 4] = state[S_OMEGA]
+    return outcomes, counts, final

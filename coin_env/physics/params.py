@@ -1,0 +1,170 @@
+"""Validated parameters of the Murray-Teare coin model and their packed form.
+
+Units are the paper's (Sec. II): g = 1, m = 1 and s1**2 + s2**2 = 4, so the
+half-diagonal of the coin's cross-section is 1, the half-thickness is sin(beta)
+and the radius is cos(beta).
+
+Validation happens here, once, in Python; the compiled kernel trusts its input.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+# --- packed parameter vector (float64), read by the kernel ------------------
+P_BETA = 0
+P_SINB = 1
+P_COSB = 2
+P_K2 = 3
+P_GAMMA = 4
+P_CONTACT_TOL = 5
+P_SLIDE_TOL = 6
+P_MAX_ITER = 7
+P_WITH_TIME = 8
+N_PARAMS = 9
+
+# --- state vector (float64) --------------------------------------------------
+S_T = 0        # time since the drop
+S_Z = 1        # height of the centre
+S_V = 2        # vertical velocity
+S_THETA = 3    # orientation, reduced to [0, 2 pi)
+S_OMEGA = 4    # angular velocity
+S_TURNS = 5    # whole turns removed from theta (theta_unwrapped = theta + 2 pi turns)
+S_MODE = 6     # codes.FLIGHT or codes.SLIDING
+S_CORNER = 7   # corner of the last contact event (0..3), or -1
+N_STATE = 8
+
+# --- per-toss counters (int64) -----------------------------------------------
+C_EVENTS = 0
+C_IMPACTS = 1
+C_SLIDES = 2
+C_LIFTOFFS = 3
+C_CUSPS = 4
+C_ITERATIONS = 5
+N_COUNTERS = 6
+
+
+def _finite(name: str, value) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return x
+
+
+@dataclass(frozen=True)
+class Coin:
+    """The coin: tip-over angle ``beta`` (eq. 1), restitution ``gamma``, radius of gyration ``k``.
+
+    Raises ``ValueError`` naming the parameter and its valid range.
+    """
+
+    beta: float
+    gamma: float
+    k: float = 0.5
+
+    def __post_init__(self):
+        beta = _finite("beta", self.beta)
+        gamma = _finite("gamma", self.gamma)
+        k = _finite("k", self.k)
+        if not 0.0 < beta < math.pi / 2:
+            raise ValueError(f"beta must be in (0, pi/2), got {beta!r}")
+        if not 0.0 <= gamma <= 1.0:
+            raise ValueError(f"gamma must be in [0, 1], got {gamma!r}")
+        if not k > 0.0:
+            raise ValueError(f"k must be > 0, got {k!r}")
+        object.__setattr__(self, "beta", beta)
+        object.__setattr__(self, "gamma", gamma)
+        object.__setattr__(self, "k", k)
+
+    def lowest_corner_depth(self, theta: float) -> float:
+        """Depth of the lowest corner below the centre, max_j(-j1 sin(theta + j2 beta)) (eq. 6)."""
+        return max(abs(math.sin(theta + self.beta)), abs(math.sin(theta - self.beta)))
+
+
+@dataclass(frozen=True)
+class Launch:
+    """Drop conditions Z_d, theta_d, V_d, omega_d (Sec. II). Checked against a coin by ``check``."""
+
+    z_drop: float
+    theta_drop: float
+    v_drop: float = 0.0
+    omega_drop: float = 0.0
+
+    def __post_init__(self):
+        for name, cli in (("z_drop", "z_drop"), ("theta_drop", "theta"),
+                          ("v_drop", "v_drop"), ("omega_drop", "omega_drop")):
+            object.__setattr__(self, name, _finite(cli, getattr(self, name)))
+
+    def check(self, coin: Coin) -> "Launch":
+        """Raise ``ValueError`` if any corner starts at or below the floor; return self."""
+        depth = coin.lowest_corner_depth(self.theta_drop)
+        if not self.z_drop > depth:
+            raise ValueError(
+                f"z_drop must exceed the lowest corner's depth {depth:.6g} at theta={self.theta_drop:.6g} "
+                f"(a corner would start at or below the floor), got {self.z_drop!r}")
+        return self
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """Accuracy and work knobs of the event search.
+
+    contact_tol
+        A corner closer to the floor than this (in half-diagonals) is in contact.
+        The Case-2 iteration (eq. 7) converges quadratically onto an impact, so
+        tightening it costs about one iteration per decade. Default 1e-12.
+    slide_tol
+        Bounce accumulation threshold: when a corner leaves an impact with normal
+        speed <= slide_tol * sqrt(2E) while the floor must push on it, the
+        remaining (Zeno) bounces are replaced by sliding (Fig. 3). Default 1e-6.
+    max_events
+        Work budget per toss, in events; a toss that exhausts it ends TRUNCATED.
+    max_iter
+        Iteration budget of one event search; exhausting it ends the toss TRUNCATED.
+    """
+
+    contact_tol: float = 1e-12
+    slide_tol: float = 1e-6
+    max_events: int = 20_000
+    max_iter: int = 2_000
+
+    def __post_init__(self):
+        tol = _finite("contact_tol", self.contact_tol)
+        slide = _finite("slide_tol", self.slide_tol)
+        if not 0.0 < tol < 1e-3:
+            raise ValueError(f"contact_tol must be in (0, 1e-3), got {tol!r}")
+        if not 0.0 < slide < 1.0:
+            raise ValueError(f"slide_tol must be in (0, 1), got {slide!r}")
+        for name in ("max_events", "max_iter"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or int(value) != value or int(value) < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+            object.__setattr__(self, name, int(value))
+        object.__setattr__(self, "contact_tol", tol)
+        object.__setattr__(self, "slide_tol", slide)
+
+
+def pack(coin: Coin, numerics: Numerics = Numerics(), with_time: bool = True) -> np.ndarray:
+    """Packed float64 parameter vector for the kernel; sin, cos and k**2 are derived here only."""
+    p = np.empty(N_PARAMS)
+    p[P_BETA] = coin.beta
+    p[P_SINB] = math.sin(coin.beta)
+    p[P_COSB] = math.cos(coin.beta)
+    p[P_K2] = coin.k * coin.k
+    p[P_GAMMA] = coin.gamma
+    p[P_CONTACT_TOL] = numerics.contact_tol
+    p[P_SLIDE_TOL] = numerics.slide_tol
+    p[P_MAX_ITER] = numerics.max_iter
+    p[P_WITH_TIME] = 1.0 if with_time else 0.0
+    return p
+
+
+def beta_from_dimensions(s1: float, s2: float) -> float:
+    """Tip-over angle from thickness s1 and diameter s2, eq. (1): beta = arctan(s1/s2)."""
+    return math.atan2(_finite("s1", s1), _finite("s2", s2))
