@@ -47,13 +47,14 @@ C_ITERATIONS = 5
 N_COUNTERS = 6
 
 
-def _finite(name: str, value) -> float:
+def _finite(name: str, value, valid: str = "") -> float:
+    where = f" {valid}" if valid else ""
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+        raise ValueError(f"{name} must be a finite number{where}, got {value!r}") from None
     if not math.isfinite(x):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
+        raise ValueError(f"{name} must be a finite number{where}, got {value!r}")
     return x
 
 
@@ -69,9 +70,9 @@ class Coin:
     k: float = 0.5
 
     def __post_init__(self):
-        beta = _finite("beta", self.beta)
-        gamma = _finite("gamma", self.gamma)
-        k = _finite("k", self.k)
+        beta = _finite("beta", self.beta, "in (0, pi/2)")
+        gamma = _finite("gamma", self.gamma, "in [0, 1]")
+        k = _finite("k", self.k, "> 0")
         if not 0.0 < beta < math.pi / 2:
             raise ValueError(f"beta must be in (0, pi/2), got {beta!r}")
         if not 0.0 <= gamma <= 1.0:
@@ -135,8 +136,8 @@ class Numerics:
     max_iter: int = 2_000
 
     def __post_init__(self):
-        tol = _finite("contact_tol", self.contact_tol)
-        slide = _finite("slide_tol", self.slide_tol)
+        tol = _finite("contact_tol", self.contact_tol, "in (0, 1e-3)")
+        slide = _finite("slide_tol", self.slide_tol, "in (0, 1)")
         if not 0.0 < tol < 1e-3:
             raise ValueError(f"contact_tol must be in (0, 1e-3), got {tol!r}")
         if not 0.0 < slide < 1.0:

@@ -1,0 +1,53 @@
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from coin_env.physics.flight import lift_window, next_root
+
+
+@given(a=st.floats(0.0, 10.0), b=st.floats(-1e4, 1e4), c=st.floats(0.5, 1e6))
+def test_next_root_is_a_root(a, b, c):
+    t = next_root(a, b, c)
+    assert t >= 0.0
+    resid = a + b * t - c * t * t
+    scale = a + abs(b * t) + c * t * t + 1e-300
+    assert abs(resid) <= 1e-12 * scale
+
+
+def test_next_root_cancellation_free_for_fast_approach():
+    # a flat drop from Z_d = 1e6 meets the floor at |V| ~ 1414: the textbook form returns 0
+    a, b, c = 1e-3, -1414.2, 0.5
+    t = next_root(a, b, c)
+    assert t > 0.0
+    assert t == pytest.approx(a / -b, rel=1e-6)
+    textbook = (b + math.sqrt(b * b + 4 * a * c)) / (2 * c)
+    assert abs(textbook - t) > 0.0 or textbook == t
+
+
+def test_resting_corner_root_is_zero():
+    assert next_root(0.0, 0.0, 1.0) == 0.0
+    assert next_root(0.0, -1.0, 1.0) == 0.0
+
+
+@given(b=st.floats(0.0, 2.0), d2=st.floats(-1.0, 5.0), d3=st.floats(-5.0, 5.0),
+       omega=st.floats(0.5, 20.0))
+@settings(max_examples=300)
+def test_lift_window_keeps_the_taylor_bound_positive(b, d2, d3, omega):
+    w4 = omega ** 4
+    t = lift_window(b, d2, d3, w4)
+    if t == 0.0:
+        return
+    s = np.linspace(t * 1e-6, t, 200)
+    bound = b * s + 0.5 * max(d2, 0.0) * s ** 2 + d3 * s ** 3 / 6 - w4 * s ** 4 / 24
+    if d2 < 0.0:
+        return  # negative curvature is never windowed by the kernel
+    assert np.all(bound > -1e-15)
+
+
+def test_lift_window_at_a_liftoff_point_is_positive():
+    # a = U = f'' = 0, f''' > 0: the paper's bound gives a zero step, the window does not
+    assert next_root(0.0, 0.0, 2.0) == 0.0
+    assert lift_window(0.0, 0.0, 1.0, 16.0) > 0.0

@@ -1,0 +1,77 @@
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from coin_env.cli import main
+
+SIM = ["simulate", "--beta", "0.4", "--gamma", "0.8", "--z-drop", "4", "--theta", "1.489"]
+
+
+def run(capsys, argv):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_simulate_json_keys_and_fig3_outcome(capsys, tmp_path):
+    trace = tmp_path / "t.csv"
+    code, out, err = run(capsys, SIM + ["--json", "--trace", str(trace)])
+    assert code == 0
+    data = json.loads(out)
+    assert set(data) >= {"outcome", "impacts", "slides", "liftoffs", "truncated", "theta_final",
+                         "energy_final", "time"}
+    assert data["outcome"] == "edge" and data["truncated"] is False
+    lines = trace.read_text().splitlines()
+    assert lines[0] == "time,z,v,theta,omega,event,corner,energy"
+    assert len(lines) == data["impacts"] + data["slides"] + data["cusps"] + data["liftoffs"] + 3
+
+
+def test_estimate_same_seed_same_answer(capsys):
+    argv = ["estimate", "--beta", "0.3", "--gamma", "0.4", "--z-drop", "50", "--tosses", "20000",
+            "--seed", "7", "--json"]
+    a = json.loads(run(capsys, argv)[1])
+    b = json.loads(run(capsys, argv)[1])
+    for key in ("p_edge", "edges", "tosses", "truncated", "ci95"):
+        assert a[key] == b[key]
+    assert a["ci95"][0] <= a["p_edge"] <= a["ci95"][1]
+    assert a["tosses"] == 20000 and a["edges"] == round(a["p_edge"] * 20000)
+
+
+def test_bench_json_keys(capsys):
+    code, out, _ = run(capsys, ["bench", "--tosses", "2000", "--repeats", "3", "--json"])
+    assert code == 0
+    data = json.loads(out)
+    assert set(data) >= {"tosses_per_second", "compile_seconds", "impacts_per_toss", "threads"}
+    assert data["tosses_per_second"] > 0 and data["impacts_per_toss"] > 1
+
+
+@pytest.mark.parametrize("argv, name", [
+    (["simulate", "--beta", "0", "--gamma", "0.4", "--z-drop", "4", "--theta", "1"], "beta"),
+    (["simulate", "--beta", "1.6", "--gamma", "0.4", "--z-drop", "4", "--theta", "1"], "beta"),
+    (["simulate", "--beta", "0.1", "--gamma", "1.5", "--z-drop", "4", "--theta", "1"], "gamma"),
+    (["simulate", "--beta", "0.1", "--gamma", "-0.1", "--z-drop", "4", "--theta", "1"], "gamma"),
+    (["simulate", "--beta", "0.1", "--gamma", "0.4", "--k", "0", "--z-drop", "4", "--theta", "1"], "k"),
+    (["simulate", "--beta", "nan", "--gamma", "0.4", "--z-drop", "4", "--theta", "1"], "beta"),
+    (["simulate", "--beta", "0.1", "--gamma", "0.4", "--z-drop", "inf", "--theta", "1"], "z_drop"),
+    (["simulate", "--beta", "0.1", "--gamma", "0.4", "--z-drop", "0.5", "--theta", "1"], "z_drop"),
+    (["estimate", "--beta", "0.1", "--gamma", "0.4", "--z-drop", "10", "--tosses", "0"], "tosses"),
+    (["estimate", "--beta", "0.1", "--gamma", "0.4", "--z-drop", "10", "--tosses", "-3"], "tosses"),
+    (["estimate", "--beta", "0.1", "--gamma", "0.4", "--z-drop", "0.9", "--tosses", "10"], "z_drop"),
+    (["bench", "--tosses", "0"], "tosses"),
+])
+def test_bad_input_exits_2_with_one_line(capsys, argv, name):
+    code, out, err = run(capsys, argv + ["--json"])
+    assert code == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and name in lines[0] and "Traceback" not in err
+
+
+def test_console_script_entry_point_runs():
+    proc = subprocess.run([sys.executable, "-m", "coin_env.cli"] + SIM + ["--json"],
+                          capture_output=True, text=True, check=True)
+    assert json.loads(proc.stdout)["outcome"] == "edge"
+    assert math.isfinite(json.loads(proc.stdout)["energy_final"])
