@@ -4,3 +4,15 @@ from .physics import Coin, Launch, Numerics, Outcome, run_batch, trajectory
 
 __version__ = "0.1.0"
 __all__ = ["Coin", "Launch", "Numerics", "Outcome", "run_batch", "trajectory", "__version__"]
+
+# --- Gymnasium registration (string entry points: coin_env.envs loads only on gym.make) ---
+import gymnasium as _gym  # noqa: E402
+
+if "CoinToss-v0" not in _gym.registry:
+    _gym.register(
+        id="CoinToss-v0",
+        entry_point="coin_env.envs.coin_toss:CoinTossEnv",
+        vector_entry_point="coin_env.envs.coin_toss:CoinTossVectorEnv",
+        # a US nickel (beta ~ 0.04, Murray-Teare Sec. III) dropped from 1e4 half-diagonals
+        kwargs={"beta": 0.04, "gamma": 0.4, "k": 0.5, "z_drop": 10000.0},
+    )

@@ -1,0 +1,751 @@
+"""The Gymnasium environment ``CoinToss-v0`` over the Murray-Teare coin kernel.
+
+Units are the paper's (Sec. II): g = 1, m = 1, half-diagonal of the coin's
+cross-section = 1; theta = 0 lies flat heads-up, pi/2 stands on edge, pi tails-up.
+
+The env never integrates anything itself: a passive step is one call of
+``kernel.next_event``, a launch-control step one ``kernel.toss``, and the vector
+env's launch step one ``kernel.toss_batch`` over all sub-environments.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from ..physics import Coin, Event, Launch, Numerics, Outcome, kernel
+from ..physics.codes import BUDGET, FIXED, TRUNCATED
+from ..physics.impact import energy as _energy_jit
+from ..physics.params import (C_EVENTS, C_IMPACTS, C_LIFTOFFS, C_SLIDES, N_COUNTERS, N_STATE,
+                              S_OMEGA, S_THETA, S_TURNS, S_V, S_Z, pack)
+from ..physics.simulate import new_state
+
+# eq. (2) as written in the physics package; its Python body works on scalars and on
+# arrays alike, so the single and the vector env compute E with the same expression.
+_energy = _energy_jit.py_func
+
+_EVENT_LABELS = tuple(Event(i).label for i in range(len(Event)))
+_OUTCOME_LABELS = {int(o): o.label for o in Outcome if o != Outcome.NOT_FIXED}
+_TARGETS = ("heads", "tails", "edge")
+_TARGET_CODES = {"heads": int(Outcome.HEADS), "tails": int(Outcome.TAILS), "edge": int(Outcome.EDGE)}
+_CONTROLS = (None, "launch")
+_RENDER_MODES = ("rgb_array", "human")
+_OPTION_KEYS = ("theta_drop", "z_drop", "v_drop", "omega_drop")
+_NO_LOG = np.empty((0, kernel.N_LOG))
+
+# relative slack on the energy bound: E never increases (impacts dissipate, eq. 13; sliding
+# conserves it), up to round-off
+_E_SLACK = 1e-9
+
+
+# --- validation --------------------------------------------------------------
+
+def _bounds(name: str, value, allow_none: bool = True):
+    if value is None:
+        if allow_none:
+            return None
+        raise ValueError(f"{name} must be a (low, high) pair of finite numbers with low < high, got None")
+    try:
+        lo, hi = (float(x) for x in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a (low, high) pair of finite numbers with low < high, "
+                         f"got {value!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ValueError(f"{name} must be a (low, high) pair of finite numbers with low < high, "
+                         f"got {value!r}")
+    return lo, hi
+
+
+def _max_abs_sin(a: float, b: float) -> float:
+    """max |sin x| over [a, b]."""
+    m = math.ceil((a - 0.5 * math.pi) / math.pi)
+    if 0.5 * math.pi + m * math.pi <= b:
+        return 1.0
+    return max(abs(math.sin(a)), abs(math.sin(b)))
+
+
+def _max_depth(coin: Coin, lo: float, hi: float) -> float:
+    """Largest lowest-corner depth max_j(-j1 sin(theta + j2 beta)) over theta in [lo, hi] (eq. 6)."""
+    return max(_max_abs_sin(lo + coin.beta, hi + coin.beta), _max_abs_sin(lo - coin.beta, hi - coin.beta))
+
+
+def _check_z_drop(coin: Coin, z_drop: float, theta_range: tuple[float, float]) -> None:
+    """Raise ValueError unless a drop from z_drop is possible for every theta in the range."""
+    lo, hi = theta_range
+    if lo == hi:
+        Launch(z_drop, lo).check(coin)
+        return
+    depth = _max_depth(coin, lo, hi)
+    if not z_drop > depth:
+        raise ValueError(f"z_drop must exceed {depth:.6g}, the largest lowest-corner depth for theta in "
+                         f"[{lo:.6g}, {hi:.6g}] (z_drop > 1 always suffices), got {z_drop!r}")
+
+
+@dataclass(frozen=True)
+class _Config:
+    """Validated constructor arguments shared by the single and the vector env."""
+
+    coin: Coin
+    numerics: Numerics
+    z_drop: float
+    theta_range: tuple[float, float]     # (x, x) for a fixed theta_drop
+    v_drop: float
+    omega_drop: float
+    control: str | None
+    target: str
+    render_mode: str | None
+    theta_bounds: tuple[float, float]
+    omega_bounds: tuple[float, float] | None
+    v_bounds: tuple[float, float] | None
+
+    @property
+    def params(self) -> np.ndarray:
+        return pack(self.coin, self.numerics, with_time=True)
+
+    @property
+    def k2(self) -> float:
+        return self.coin.k * self.coin.k
+
+    @property
+    def launch_range(self) -> tuple[float, float]:
+        """The theta_drop values that can occur: the action bounds or the drop distribution."""
+        return self.theta_bounds if self.control == "launch" else self.theta_range
+
+    @property
+    def energy_max(self) -> float:
+        """Largest launch energy (eq. 2) the arguments allow; E never exceeds it."""
+        v = self.v_bounds if self.v_bounds is not None and self.control == "launch" else (self.v_drop,)
+        om = self.omega_bounds if self.omega_bounds is not None and self.control == "launch" \
+            else (self.omega_drop,)
+        return self.z_drop + 0.5 * max(x * x for x in v) + 0.5 * self.coin.k ** 2 * max(x * x for x in om)
+
+    def observation_space(self) -> spaces.Box:
+        """[Z, V, cos theta, sin theta, omega, E], bounded by energy conservation (eq. 2):
+        0 < Z <= E, |V| <= sqrt(2E), |omega| <= sqrt(2E)/k, E <= the largest launch energy."""
+        e = self.energy_max * (1.0 + _E_SLACK)
+        vmax = math.sqrt(2.0 * e)
+        omax = vmax / self.coin.k
+        low = np.array([0.0, -vmax, -1.0, -1.0, -omax, 0.0])
+        high = np.array([e, vmax, 1.0, 1.0, omax, e])
+        return spaces.Box(low, high, dtype=np.float64)
+
+    def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        b = [self.theta_bounds] + [x for x in (self.omega_bounds, self.v_bounds) if x is not None]
+        return np.array([x[0] for x in b]), np.array([x[1] for x in b])
+
+    def action_space(self) -> spaces.Space:
+        if self.control is None:
+            return spaces.Discrete(1)
+        low, high = self.action_bounds()
+        return spaces.Box(low, high, dtype=np.float64)
+
+
+def _make_config(beta, gamma, k, z_drop, theta_drop, v_drop, omega_drop, max_events, render_mode,
+                 control, target, theta_bounds, omega_bounds, v_bounds) -> _Config:
+    coin = Coin(beta, gamma, k)
+    numerics = Numerics(max_events=max_events)
+    launch = Launch(z_drop, 0.0, v_drop, omega_drop)      # finiteness of z_drop, v_drop, omega_drop
+    if control not in _CONTROLS:
+        raise ValueError(f"control must be one of {_CONTROLS}, got {control!r}")
+    if target not in _TARGETS:
+        raise ValueError(f"target must be one of {_TARGETS}, got {target!r}")
+    if render_mode is not None and render_mode not in _RENDER_MODES:
+        raise ValueError(f"render_mode must be None or one of {_RENDER_MODES}, got {render_mode!r}")
+    if theta_drop is None:
+        theta_range = (0.0, math.pi)
+    elif np.ndim(theta_drop) == 0:
+        try:
+            x = float(theta_drop)
+        except (TypeError, ValueError):
+            x = math.nan
+        if not math.isfinite(x):
+            raise ValueError(f"theta_drop must be None, a finite number or a (low, high) pair, "
+                             f"got {theta_drop!r}")
+        theta_range = (x, x)
+    else:
+        theta_range = _bounds("theta_drop", theta_drop)
+    theta_bounds = _bounds("theta_bounds", theta_bounds, allow_none=False)
+    omega_bounds = _bounds("omega_bounds", omega_bounds)
+    v_bounds = _bounds("v_bounds", v_bounds)
+    cfg = _Config(coin, numerics, launch.z_drop, theta_range, launch.v_drop, launch.omega_drop,
+                  control, target, render_mode, theta_bounds, omega_bounds, v_bounds)
+    _check_z_drop(coin, cfg.z_drop, cfg.launch_range)
+    return cfg
+
+
+def _episode_launch(cfg: _Config, rng: np.random.Generator, options: dict | None) -> dict:
+    """The episode's launch values (theta_drop drawn from rng unless fixed); validated."""
+    options = {} if options is None else dict(options)
+    unknown = set(options) - set(_OPTION_KEYS)
+    if unknown:
+        raise ValueError(f"reset options must be among {_OPTION_KEYS}, got {sorted(unknown)}")
+    values = {}
+    for key in ("z_drop", "v_drop", "omega_drop"):
+        values[key] = getattr(cfg, key) if key not in options else \
+            getattr(Launch(**{"z_drop": 2.0, "theta_drop": 0.0, key: options[key]}), key)
+    if cfg.control == "launch":
+        if "theta_drop" in options:
+            raise ValueError("reset option theta_drop is set by the action when control='launch'")
+        values["theta_drop"] = 0.0                          # placeholder: held heads-up before launch
+        if "z_drop" in options:
+            _check_z_drop(cfg.coin, values["z_drop"], cfg.theta_bounds)
+    elif "theta_drop" in options:
+        values["theta_drop"] = Launch(2.0, options["theta_drop"]).theta_drop
+        Launch(values["z_drop"], values["theta_drop"]).check(cfg.coin)
+    else:
+        lo, hi = cfg.theta_range
+        values["theta_drop"] = lo if lo == hi else float(rng.uniform(lo, hi))
+        if "z_drop" in options:
+            Launch(values["z_drop"], values["theta_drop"]).check(cfg.coin)
+    if any(k in options for k in ("z_drop", "v_drop", "omega_drop")):
+        e_max = cfg.energy_max
+        probe = _Config(**{**cfg.__dict__, "z_drop": values["z_drop"], "v_drop": values["v_drop"],
+                           "omega_drop": values["omega_drop"]})
+        if probe.energy_max > e_max:
+            raise ValueError(f"reset options z_drop, v_drop, omega_drop must keep the launch energy "
+                             f"<= {e_max:.6g}, the observation bound set by the constructor's "
+                             f"arguments, got {probe.energy_max:.6g}")
+    return {"z_drop": values["z_drop"], "theta_drop": values["theta_drop"],
+            "v_drop": values["v_drop"], "omega_drop": values["omega_drop"]}
+
+
+# --- observations and infos ----------------------------------------------------
+
+def _unwrapped_theta(state: np.ndarray) -> float:
+    # the kernel's own expression for the unwrapped angle (kernel._record, toss_batch)
+    return float(state[S_THETA] + 2.0 * math.pi * state[S_TURNS])
+
+
+def _obs(z: float, v: float, theta: float, omega: float, e: float) -> np.ndarray:
+    return np.array((z, v, math.cos(theta), math.sin(theta), omega, e), dtype=np.float64)
+
+
+def _pre_launch(launch: dict, k2: float):
+    """Observation and info of a coin held heads-up at the launch height (launch control)."""
+    state = np.array([0.0, launch["z_drop"], launch["v_drop"], 0.0, launch["omega_drop"]])
+    e = float(_energy(state, k2))
+    obs = _obs(launch["z_drop"], launch["v_drop"], 0.0, launch["omega_drop"], e)
+    info = {"outcome": None, "event": "launch", "time": 0.0, "energy": e, "impacts": 0, "slides": 0,
+            "liftoffs": 0, "theta": 0.0, "launch": dict(launch)}
+    return obs, info
+
+
+def _state_obs_info(state, counters, event_label, outcome, launch, k2):
+    theta = _unwrapped_theta(state)
+    e = float(_energy(state, k2))
+    obs = _obs(float(state[S_Z]), float(state[S_V]), theta, float(state[S_OMEGA]), e)
+    info = {"outcome": outcome, "event": event_label, "time": float(state[0]), "energy": e,
+            "impacts": int(counters[C_IMPACTS]), "slides": int(counters[C_SLIDES]),
+            "liftoffs": int(counters[C_LIFTOFFS]), "theta": theta, "launch": dict(launch)}
+    return obs, info
+
+
+class CoinTossEnv(gym.Env):
+    r"""A coin dropped onto a floor: heads, tails or edge (Murray & Teare, Phys. Rev. E 48, 2547, 1993).
+
+    ## Description
+
+    The coin is a rigid rectangle in the plane (a cylinder's cross-section) with
+    half-diagonal 1 and tip-over angle `beta` (`tan beta` = thickness / diameter).
+    It is dropped from height `z_drop` at angle `theta_drop`, falls freely
+    (g = 1), bounces off the floor with restitution `gamma`, may slide on a
+    corner, cross cusps of the collision line and lift off again, until its
+    energy E drops below 1: then it can no longer turn over and the outcome is
+    fixed. theta = 0 is flat heads-up, pi/2 on edge, pi tails-up; the coin lands
+    on edge if theta mod pi is within `beta` of pi/2. All physics is the compiled
+    event kernel of `coin_env.physics`; this class only wraps it.
+
+    Two modes:
+
+    * `control=None` (passive): one step is one event of the kernel (an impact,
+      the start of sliding, a cusp, a lift-off), i.e. exactly one call of
+      `kernel.next_event`, the function every other path loops over.
+    * `control="launch"`: a one-step episode; the action chooses the launch and
+      `step` runs the whole toss with `kernel.toss`.
+
+    ```python
+    >>> import gymnasium as gym
+    >>> import coin_env
+    >>> env = gym.make("CoinToss-v0", beta=0.3, gamma=0.4, z_drop=20.0)
+    >>> obs, info = env.reset(seed=1)
+    >>> obs.shape, obs.dtype.name
+    ((6,), 'float64')
+    >>> terminated = truncated = False
+    >>> while not (terminated or truncated):
+    ...     obs, reward, terminated, truncated, info = env.step(0)
+    >>> info["outcome"] in ("heads", "tails", "edge")
+    True
+    >>> env = gym.make("CoinToss-v0", control="launch", target="edge", beta=0.3, z_drop=20.0)
+    >>> obs, info = env.reset(seed=0)
+    >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    >>> terminated, reward in (0.0, 1.0)
+    (True, True)
+
+    ```
+
+    ## Action Space
+
+    * `control=None`: `Discrete(1)`; the only action, 0, lets the toss run on to
+      its next event.
+    * `control="launch"`: `Box(float64)` of the launch variables
+      `[theta_drop, (omega_drop), (v_drop)]`, within `theta_bounds`, `omega_bounds`
+      and `v_bounds`; ω and V are present only when their bounds are given.
+      Actions outside the bounds are clipped to them. The box is in physical
+      units, so `check_env` recommends a normalized one; wrap the env in
+      `gymnasium.wrappers.RescaleAction(env, -1.0, 1.0)` for that.
+
+    ## Observation Space
+
+    `Box(float64, (6,))`, continuous in theta:
+
+    | Num | Observation                     | Min  | Max |
+    |-----|---------------------------------|------|-----|
+    | 0   | Z, height of the centre         | 0    | inf |
+    | 1   | V, vertical velocity            | -inf | inf |
+    | 2   | cos theta                       | -1   | 1   |
+    | 3   | sin theta                       | -1   | 1   |
+    | 4   | omega, angular velocity         | -inf | inf |
+    | 5   | E = Z + V²/2 + k²ω²/2 (eq. 2)  | 0    | inf |
+
+    ## Rewards
+
+    1.0 on the terminating step if the outcome equals `target`, else 0.0
+    (always 0.0 on truncation).
+
+    ## Starting State
+
+    `control=None`: the launch (`z_drop`, `theta_drop`, `v_drop`, `omega_drop`),
+    `theta_drop` drawn from `self.np_random`: uniform on [0, pi) by default, on
+    [lo, hi) for a tuple, fixed for a float. `reset(options=...)` may fix any
+    of `theta_drop`, `z_drop`, `v_drop`, `omega_drop` for that episode.
+
+    `control="launch"`: the coin not yet launched, held heads-up (theta = 0) at
+    `z_drop` with velocities `v_drop`, `omega_drop`:
+    `[z_drop, v_drop, 1, 0, omega_drop, E]`; `info["theta"]` and
+    `info["launch"]["theta_drop"]` are the placeholder 0.0.
+
+    ## Episode End
+
+    * Termination: the energy is below 1 (event `"fixed"`); the outcome can no
+      longer change. A passive episode of n events takes n + 1 steps: the last
+      step reports `"fixed"` with the state unchanged.
+    * Truncation: `max_events` events were used with E still >= 1, or one event
+      search ran out of iterations (event `"budget"`); `info["outcome"]` is then
+      `"truncated"`.
+
+    `info` holds `outcome` (`None` until fixed, then `"heads"`, `"tails"`,
+    `"edge"` or `"truncated"`), `event` (label of the last event: `"launch"`,
+    `"impact"`, `"slide_start"`, `"cusp"`, `"liftoff"`, `"fixed"`, `"budget"`),
+    `time` (including sliding time), `energy`, `impacts`, `slides`, `liftoffs`,
+    `theta` (unwrapped) and `launch` (a dict of the four launch values).
+
+    ## Arguments
+
+    | Parameter      | Default    | Description |
+    |----------------|------------|-------------|
+    | `beta`         | 0.04       | tip-over angle in (0, pi/2); 0.04 is about a US nickel (`beta_from_dimensions`) |
+    | `gamma`        | 0.4        | coefficient of restitution in [0, 1] |
+    | `k`            | 0.5        | radius of gyration, > 0 |
+    | `z_drop`       | 10000.0    | drop height; must exceed the lowest corner's depth for every possible theta_drop (> 1 always does) |
+    | `theta_drop`   | None       | None: uniform on [0, pi); a float: fixed; (lo, hi): uniform on [lo, hi) |
+    | `v_drop`       | 0.0        | launch vertical velocity |
+    | `omega_drop`   | 0.0        | launch angular velocity |
+    | `max_events`   | 20000      | event budget per toss (then truncated) |
+    | `render_mode`  | None       | None, `"rgb_array"` or `"human"` |
+    | `control`      | None       | None (one event per step) or `"launch"` (one toss per step) |
+    | `target`       | `"edge"`   | rewarded outcome: `"heads"`, `"tails"` or `"edge"` |
+    | `theta_bounds` | (0, pi)    | launch control: bounds of theta_drop |
+    | `omega_bounds` | None       | launch control: bounds of omega_drop; None keeps it out of the action |
+    | `v_bounds`     | None       | launch control: bounds of v_drop; None keeps it out of the action |
+
+    The registered defaults (`gym.make("CoinToss-v0")`) are beta = 0.04, gamma = 0.4,
+    k = 0.5, z_drop = 1e4. Invalid arguments raise `ValueError` naming the parameter.
+
+    ## Vectorized environment
+
+    `gym.make_vec("CoinToss-v0", num_envs=n, vectorization_mode="vector_entry_point")`
+    gives `CoinTossVectorEnv` (same arguments). With `control="launch"` one step
+    runs all n tosses in one call of the parallel kernel `kernel.toss_batch`;
+    with `control=None` it loops in Python over the n states, calling
+    `next_event` once each (about 3e4 sub-env steps/s on one core, most of it
+    Gymnasium's per-sub-env info batching). Autoreset is `SAME_STEP`;
+    `reset(seed=s)` seeds sub-env i with s + i, so the results equal n single
+    envs seeded s, s + 1, ...
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": list(_RENDER_MODES), "render_fps": 30,
+                "autoreset_mode": AutoresetMode.SAME_STEP}
+
+    def __init__(self, beta: float = 0.04, gamma: float = 0.4, k: float = 0.5, z_drop: float = 1e4,
+                 theta_drop=None, v_drop: float = 0.0, omega_drop: float = 0.0, max_events: int = 20000,
+                 render_mode: str | None = None, control: str | None = None, target: str = "edge",
+                 theta_bounds=(0.0, math.pi), omega_bounds=None, v_bounds=None):
+        self._cfg = _make_config(beta, gamma, k, z_drop, theta_drop, v_drop, omega_drop, max_events,
+                                 render_mode, control, target, theta_bounds, omega_bounds, v_bounds)
+        self.render_mode = render_mode
+        self.observation_space = self._cfg.observation_space()
+        self.action_space = self._cfg.action_space()
+        self._params = self._cfg.params
+        self._k2 = self._cfg.k2
+        self._beta = self._cfg.coin.beta
+        self._max_events = self._cfg.numerics.max_events
+        self._target = _TARGET_CODES[target]
+        self._action_low, self._action_high = self._cfg.action_bounds()
+        self._state = None
+        self._counters = None
+        self._launch = None
+        self._info = None
+        self._viewer = None
+
+    # -- Gymnasium API --
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        self._launch = _episode_launch(self._cfg, self.np_random, options)
+        if self._cfg.control == "launch":
+            self._state, self._counters = new_state(Launch(**self._launch))
+            obs, info = _pre_launch(self._launch, self._k2)
+        else:
+            self._state, self._counters = new_state(Launch(**self._launch))
+            obs, info = _state_obs_info(self._state, self._counters, "launch", None, self._launch,
+                                        self._k2)
+        self._info = info
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def step(self, action):
+        if self._state is None:
+            raise RuntimeError("call reset() before step()")
+        if self._cfg.control == "launch":
+            return self._step_launch(action)
+        state, counters = self._state, self._counters
+        event = kernel.next_event(state, counters, self._params)
+        outcome = None
+        reward = 0.0
+        terminated = event == FIXED
+        truncated = False
+        if terminated:
+            code = kernel.outcome(state[S_THETA], self._beta)
+            outcome = _OUTCOME_LABELS[code]
+            reward = 1.0 if code == self._target else 0.0
+        elif event == BUDGET or (counters[C_EVENTS] >= self._max_events
+                                 and _energy(state, self._k2) >= 1.0):
+            # the same rule as kernel.toss: out of events with E >= 1, or one search out of iterations
+            truncated = True
+            outcome = "truncated"
+        obs, info = _state_obs_info(state, counters, _EVENT_LABELS[event], outcome, self._launch,
+                                    self._k2)
+        self._info = info
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, truncated, info
+
+    def _step_launch(self, action):
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != self._action_low.shape or not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be {self._action_low.shape[0]} finite numbers, got {action!r}")
+        a = np.clip(a, self._action_low, self._action_high)
+        launch = dict(self._launch)
+        launch["theta_drop"] = float(a[0])
+        i = 1
+        if self._cfg.omega_bounds is not None:
+            launch["omega_drop"] = float(a[i])
+            i += 1
+        if self._cfg.v_bounds is not None:
+            launch["v_drop"] = float(a[i])
+        self._launch = launch
+        self._state, self._counters = new_state(Launch(**launch))
+        code, _ = kernel.toss(self._state, self._counters, self._params, self._max_events, _NO_LOG)
+        truncated = code == TRUNCATED
+        reward = 1.0 if code == self._target else 0.0
+        obs, info = _state_obs_info(self._state, self._counters, "budget" if truncated else "fixed",
+                                    _OUTCOME_LABELS[code], launch, self._k2)
+        self._info = info
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, not truncated, truncated, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        if self._state is None:
+            raise RuntimeError("call reset() before render()")
+        from ..render import draw_frame
+        info = self._info
+        if self._cfg.control == "launch" and info["event"] == "launch":
+            z, theta = self._launch["z_drop"], 0.0
+        else:
+            z, theta = float(self._state[S_Z]), info["theta"]
+        frame = draw_frame(z, theta, self._beta, t=info["time"], energy=info["energy"],
+                           event=info["event"], outcome=info["outcome"])
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._viewer is None:
+            from ..render import HumanViewer
+            self._viewer = HumanViewer(self.metadata["render_fps"])
+        self._viewer.show(frame)
+        return None
+
+    def close(self):
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+    def __getstate__(self):
+        d = self.__dict__.copy()
+        d["_viewer"] = None                 # a window does not pickle; a new one opens on render
+        return d
+
+
+def _int_seeds(seed, n: int) -> list:
+    """Per-sub-env seeds as SyncVectorEnv makes them: s + i for an int s."""
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        return [int(seed) + i for i in range(n)]
+    seeds = list(seed)
+    if len(seeds) != n:
+        raise ValueError(f"seed must be None, an int or a list of {n} seeds, got {len(seeds)} seeds")
+    return [None if s is None else int(s) for s in seeds]
+
+
+class CoinTossVectorEnv(VectorEnv):
+    """``num_envs`` independent ``CoinToss-v0`` tosses (same arguments as ``CoinTossEnv``).
+
+    control="launch": one ``step`` runs every sub-env's toss in one call of the
+    parallel kernel ``kernel.toss_batch``. control=None: one ``step`` advances each
+    sub-env by one event, a Python loop calling ``kernel.next_event`` per state.
+
+    Autoreset is ``AutoresetMode.SAME_STEP`` (Gymnasium 1.x): a sub-env whose
+    episode ends returns its reset observation at once, with ``infos["final_obs"]``
+    and ``infos["final_info"]`` holding the terminal ones; the top-level infos of
+    such a sub-env are its reset infos. ``reset(seed=s)`` seeds sub-env i with
+    s + i, as ``SyncVectorEnv`` does, so results equal those of single envs.
+    ``reset(options=...)`` applies the options to every sub-env's next episode.
+    """
+
+    metadata = {"render_modes": list(_RENDER_MODES), "render_fps": 30,
+                "autoreset_mode": AutoresetMode.SAME_STEP}
+
+    def __init__(self, num_envs: int, beta: float = 0.04, gamma: float = 0.4, k: float = 0.5,
+                 z_drop: float = 1e4, theta_drop=None, v_drop: float = 0.0, omega_drop: float = 0.0,
+                 max_events: int = 20000, render_mode: str | None = None, control: str | None = None,
+                 target: str = "edge", theta_bounds=(0.0, math.pi), omega_bounds=None, v_bounds=None):
+        if isinstance(num_envs, bool) or int(num_envs) != num_envs or int(num_envs) < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        self.num_envs = int(num_envs)
+        self._cfg = _make_config(beta, gamma, k, z_drop, theta_drop, v_drop, omega_drop, max_events,
+                                 render_mode, control, target, theta_bounds, omega_bounds, v_bounds)
+        self.render_mode = render_mode
+        self.autoreset_mode = AutoresetMode.SAME_STEP
+        self.single_observation_space = self._cfg.observation_space()
+        self.single_action_space = self._cfg.action_space()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._params = self._cfg.params
+        self._k2 = self._cfg.k2
+        self._beta = self._cfg.coin.beta
+        self._max_events = self._cfg.numerics.max_events
+        self._target = _TARGET_CODES[target]
+        self._action_low, self._action_high = self._cfg.action_bounds()
+        self._rngs = [None] * self.num_envs
+        self._states = None
+        self._counters = None
+        self._launches = None
+        self._infos = None
+        self._viewer = None
+
+    # -- helpers --
+    def _reset_one(self, i: int, options=None):
+        self._launches[i] = launch = _episode_launch(self._cfg, self._rngs[i], options)
+        state, counters = new_state(Launch(**launch))
+        self._states[i] = state
+        self._counters[i] = counters
+        if self._cfg.control == "launch":
+            obs, info = _pre_launch(launch, self._k2)
+        else:
+            obs, info = _state_obs_info(state, counters, "launch", None, launch, self._k2)
+        self._infos[i] = info
+        return obs, info
+
+    # -- Gymnasium API --
+    def reset(self, *, seed=None, options: dict[str, Any] | None = None):
+        seeds = _int_seeds(seed, self.num_envs)
+        for i, s in enumerate(seeds):
+            if s is not None or self._rngs[i] is None:
+                self._rngs[i], _ = seeding.np_random(s)
+        self._states = np.empty((self.num_envs, N_STATE))
+        self._counters = np.zeros((self.num_envs, N_COUNTERS), np.int64)
+        self._launches = [None] * self.num_envs
+        self._infos = [None] * self.num_envs
+        obs = np.empty((self.num_envs, 6))
+        infos = {}
+        for i in range(self.num_envs):
+            obs[i], info = self._reset_one(i, options)
+            infos = self._add_info(infos, info, i)
+        if self.render_mode == "human":
+            self.render()
+        return obs, infos
+
+    def step(self, actions):
+        if self._states is None:
+            raise RuntimeError("call reset() before step()")
+        if self._cfg.control == "launch":
+            return self._step_launch(actions)
+        n = self.num_envs
+        obs = np.empty((n, 6))
+        rewards = np.zeros(n)
+        terminations = np.zeros(n, dtype=np.bool_)
+        truncations = np.zeros(n, dtype=np.bool_)
+        infos = {}
+        params, k2, beta = self._params, self._k2, self._beta
+        for i in range(n):
+            state, counters = self._states[i], self._counters[i]
+            event = kernel.next_event(state, counters, params)
+            outcome = None
+            if event == FIXED:
+                code = kernel.outcome(state[S_THETA], beta)
+                outcome = _OUTCOME_LABELS[code]
+                rewards[i] = 1.0 if code == self._target else 0.0
+                terminations[i] = True
+            elif event == BUDGET or (counters[C_EVENTS] >= self._max_events
+                                     and _energy(state, k2) >= 1.0):
+                outcome = "truncated"
+                truncations[i] = True
+            obs[i], info = _state_obs_info(state, counters, _EVENT_LABELS[event], outcome,
+                                           self._launches[i], k2)
+            self._infos[i] = info
+            if outcome is not None:
+                infos = self._add_info(infos, {"final_obs": obs[i].copy(), "final_info": info}, i)
+                obs[i], info = self._reset_one(i)
+            infos = self._add_info(infos, info, i)
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, terminations, truncations, infos
+
+    def _step_launch(self, actions):
+        n = self.num_envs
+        a = np.asarray(actions, dtype=np.float64).reshape(n, -1)
+        if a.shape[1] != self._action_low.shape[0] or not np.all(np.isfinite(a)):
+            raise ValueError(f"actions must be a finite ({n}, {self._action_low.shape[0]}) array")
+        a = np.clip(a, self._action_low, self._action_high)
+        z = np.array([la["z_drop"] for la in self._launches])
+        v = np.array([la["v_drop"] for la in self._launches])
+        om = np.array([la["omega_drop"] for la in self._launches])
+        theta = np.ascontiguousarray(a[:, 0])
+        i = 1
+        if self._cfg.omega_bounds is not None:
+            om = np.ascontiguousarray(a[:, i])
+            i += 1
+        if self._cfg.v_bounds is not None:
+            v = np.ascontiguousarray(a[:, i])
+        codes, counts, final = kernel.toss_batch(z, v, theta, om, self._params, self._max_events)
+        # final columns t, Z, V, theta (unwrapped), omega sit at the state indices S_Z, S_V, S_OMEGA
+        cols = final.T
+        e = _energy(cols, self._k2)
+        final_obs = np.column_stack((cols[S_Z], cols[S_V], np.cos(cols[S_THETA]), np.sin(cols[S_THETA]),
+                                     cols[S_OMEGA], e))
+        truncations = codes == TRUNCATED
+        terminations = ~truncations
+        rewards = (codes == self._target).astype(np.float64)
+        labels = np.array([None, None, None, None, None], dtype=object)
+        for code, label in _OUTCOME_LABELS.items():
+            labels[code] = label
+        everyone = np.ones(n, dtype=np.bool_)
+        final_obs_arr = np.empty(n, dtype=object)
+        for j in range(n):
+            final_obs_arr[j] = final_obs[j]
+        events = np.where(truncations, "budget", "fixed").astype(object)
+        final_info = {
+            "outcome": labels[codes], "_outcome": everyone.copy(),
+            "event": events, "_event": everyone.copy(),
+            "time": final[:, 0].copy(), "_time": everyone.copy(),
+            "energy": e, "_energy": everyone.copy(),
+            "impacts": counts[:, 0].astype(np.int64), "_impacts": everyone.copy(),
+            "slides": counts[:, 1].astype(np.int64), "_slides": everyone.copy(),
+            "liftoffs": counts[:, 2].astype(np.int64), "_liftoffs": everyone.copy(),
+            "theta": final[:, 3].copy(), "_theta": everyone.copy(),
+            "launch": {"z_drop": z, "_z_drop": everyone.copy(), "theta_drop": theta,
+                       "_theta_drop": everyone.copy(), "v_drop": v, "_v_drop": everyone.copy(),
+                       "omega_drop": om, "_omega_drop": everyone.copy()},
+            "_launch": everyone.copy(),
+        }
+        # SAME_STEP autoreset: every one-step episode has ended, so every sub-env resets now
+        default = _episode_launch(self._cfg, None, None)
+        obs0, info0 = _pre_launch(default, self._k2)
+        self._launches = [default] * n
+        self._infos = [info0] * n
+        infos = {
+            "final_obs": final_obs_arr, "_final_obs": everyone.copy(),
+            "final_info": final_info, "_final_info": everyone.copy(),
+        }
+        for key, value in info0.items():
+            if key == "launch":
+                infos[key] = {}
+                for lk, lv in value.items():
+                    infos[key][lk] = np.full(n, lv)
+                    infos[key]["_" + lk] = everyone.copy()
+            elif value is None or isinstance(value, str):
+                infos[key] = np.full(n, value, dtype=object)
+            else:
+                infos[key] = np.full(n, value, dtype=type(value))
+            infos["_" + key] = everyone.copy()
+        obs = np.tile(obs0, (n, 1))
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, terminations, truncations, infos
+
+    def _frames(self):
+        from ..render import draw_frame
+        frames = []
+        for i in range(self.num_envs):
+            info = self._infos[i]
+            if self._cfg.control == "launch":
+                z, theta = self._launches[i]["z_drop"], 0.0
+            else:
+                z, theta = float(self._states[i, S_Z]), info["theta"]
+            frames.append(draw_frame(z, theta, self._beta, t=info["time"], energy=info["energy"],
+                                     event=info["event"], outcome=info["outcome"]))
+        return tuple(frames)
+
+    def render(self):
+        """rgb_array: a tuple of every sub-env's frame; human: sub-env 0 in a window."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        if self._states is None:
+            raise RuntimeError("call reset() before render()")
+        if self.render_mode == "rgb_array":
+            return self._frames()
+        from ..render import HumanViewer, draw_frame
+        if self._viewer is None:
+            self._viewer = HumanViewer(self.metadata["render_fps"])
+        info = self._infos[0]
+        z = self._launches[0]["z_drop"] if self._cfg.control == "launch" else float(self._states[0, S_Z])
+        theta = 0.0 if self._cfg.control == "launch" else info["theta"]
+        self._viewer.show(draw_frame(z, theta, self._beta, t=info["time"], energy=info["energy"],
+                                     event=info["event"], outcome=info["outcome"]))
+        return None
+
+    def close_extras(self, **kwargs):
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+    def __getstate__(self):
+        d = self.__dict__.copy()
+        d["_viewer"] = None
+        return d

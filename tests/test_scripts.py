@@ -1,0 +1,70 @@
+"""Each figure script at a tiny size into tmp_path, and ``reproduce`` with a tiny budget."""
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from coin_env import report
+
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+
+TINY = {
+    "fig3.py": [],
+    "fig5.py": ["--betas", "0.2", "0.6", "--gammas", "0.4", "0.8", "--tosses", "300", "--z-drop", "100"],
+    "basins.py": ["--z-drops", "2", "50", "--n-theta", "200"],
+    "pe_vs_zdrop.py": ["--gammas", "0.4", "--z-drops", "3", "30", "--tosses", "300"],
+}
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(f"_script_{name[:-3]}", SCRIPTS / name)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("name", sorted(TINY))
+def test_script_writes_png(name, tmp_path):
+    out = tmp_path / (name[:-3] + ".png")
+    _load(name).main(TINY[name] + ["--out", str(out)])
+    assert out.exists() and out.stat().st_size > 1000
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_script_runs_as_a_program(tmp_path):
+    out = tmp_path / "fig3.png"
+    res = subprocess.run([sys.executable, str(SCRIPTS / "fig3.py"), "--out", str(out)], capture_output=True,
+                         text=True, env={**__import__("os").environ, "MPLBACKEND": "Agg"}, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert "edge" in res.stdout and out.stat().st_size > 1000
+
+
+TINY_BUDGET = report.Budget(
+    fig5_betas=(0.2, 0.7853981633974483), fig5_gammas=(0.4, 0.8), fig5_tosses=300,
+    gamma_grid=(0.3, 0.4, 0.6), nut_tosses=400, pound_tosses=500,
+    nickel_rel_precision=0.5, nickel_max_tosses=2000, nickel_batch=1000,
+    zdrop_gammas=(0.4,), zdrop_list=(3, 100, 1e4), zdrop_tosses=300,
+    basin_z=(2, 1e3), basin_n_theta=100)
+
+
+def test_reproduce_tiny_budget_writes_report_and_pngs(tmp_path):
+    rep = report.reproduce(tmp_path / "a", seed=3, budget=TINY_BUDGET)
+    for name in ("fig3.png", "fig5.png", "basins.png", "pe_vs_zdrop.png", "report.md", "results.json"):
+        path = tmp_path / "a" / name
+        assert path.exists() and path.stat().st_size > 0, name
+    text = (tmp_path / "a" / "report.md").read_text()
+    for needle in ("Table I", "nickel", "pound", "coin-toss estimate --beta", "Fig. 3", "Z_d", "1 in 6000"):
+        assert needle in text
+    assert rep.fig3["outcome"] == "edge"
+    assert len(rep.table1.rows) == 4 and rep.grid.p.shape == (2, 2)
+    # same seed and budget: the same report, byte for byte (no wall-clock-dependent content)
+    report.reproduce(tmp_path / "b", seed=3, budget=TINY_BUDGET)
+    assert (tmp_path / "b" / "report.md").read_text() == text
+
+
+def test_budgets():
+    assert report.QUICK.planned_tosses() < report.FULL.planned_tosses()
+    assert report.QUICK.planned_tosses() < 2e7
