@@ -108,64 +108,58 @@ def _cmd_simulate(args):
     _emit(args, s, text)
 
 
-# --- estimate (plain Monte Carlo) --------------------------------------------------
-
-def plain_estimate(coin, z_drop, tosses, seed, numerics, batch_size=1 << 18, progress=None):
-    """Plain Monte Carlo with theta_d ~ U[0, pi), batches seeded by SeedSequence(seed).spawn.
-
-    Returns a dict with p_edge, edges, tosses, truncated, ci95 (Clopper-Pearson), seconds.
-    """
-    from scipy.stats import beta as beta_dist
-
-    from .physics import run_batch
-    t0 = time.perf_counter()
-    n_batches = (tosses + batch_size - 1) // batch_size
-    children = np.random.SeedSequence(seed).spawn(n_batches)
-    edges = truncated = done = 0
-    for i, child in enumerate(children):
-        n = min(batch_size, tosses - done)
-        theta = np.random.default_rng(child).uniform(0.0, math.pi, n)
-        res = run_batch(coin, theta, z_drop, numerics=numerics, check=False)
-        edges += int(np.count_nonzero(res.edge))
-        truncated += int(np.count_nonzero(res.truncated))
-        done += n
-        if progress is not None:
-            progress(n, edges, done)
-    lo = 0.0 if edges == 0 else float(beta_dist.ppf(0.025, edges, tosses - edges + 1))
-    hi = 1.0 if edges == tosses else float(beta_dist.ppf(0.975, edges + 1, tosses - edges))
-    return {"p_edge": edges / tosses, "edges": edges, "tosses": tosses, "truncated": truncated,
-            "ci95": [lo, hi], "seconds": time.perf_counter() - t0}
-
+# --- estimate ---------------------------------------------------------------------
 
 def _progress_bar(args, total, desc):
-    if args.quiet or not sys.stderr.isatty():
-        return None, None
+    """A tqdm bar on stderr (off with --quiet or when stderr is not a terminal)."""
+    if getattr(args, "quiet", False) or not sys.stderr.isatty():
+        return None
     from tqdm import tqdm
-    bar = tqdm(total=total, desc=desc, unit="toss", unit_scale=True, file=sys.stderr)
-
-    def update(n, edges, done):
-        bar.update(n)
-        bar.set_postfix(edges=edges, p=f"{edges / max(done, 1):.3g}")
-    return bar, update
+    return tqdm(total=total, desc=desc, unit="toss", unit_scale=True, file=sys.stderr)
 
 
 def _cmd_estimate(args):
+    from . import experiments
     coin = _coin(args)
     _check_z(coin, args.z_drop)
-    bar, update = _progress_bar(args, args.tosses, "estimate")
+    bar = _progress_bar(args, args.tosses, "estimate")
+    t0 = time.perf_counter()
     try:
-        out = plain_estimate(coin, args.z_drop, args.tosses, args.seed, _numerics(args),
-                             progress=update)
+        est = experiments.pe_point(coin.beta, coin.gamma, args.z_drop, args.tosses, args.seed, coin.k,
+                                   numerics=_numerics(args), progress=None if bar is None else bar.update)
     finally:
         if bar is not None:
             bar.close()
-    lo, hi = out["ci95"]
-    text = (f"P_e = {out['p_edge']:.6g}  95% CI [{lo:.6g}, {hi:.6g}]  "
-            f"({out['edges']} edges in {out['tosses']} tosses, {out['truncated']} truncated, "
+    out = {"p_edge": est.p, "edges": est.edges, "tosses": est.tosses, "truncated": est.truncated,
+           "ci95": [est.ci_lo, est.ci_hi], "seconds": time.perf_counter() - t0}
+    text = (f"P_e = {est.p:.6g}  95% CI [{est.ci_lo:.6g}, {est.ci_hi:.6g}]  "
+            f"({est.edges} edges in {est.tosses} tosses, {est.truncated} truncated, "
             f"{out['seconds']:.2f} s)")
-    if out["edges"]:
-        text += f"\n  = 1 in {1 / out['p_edge']:.0f}"
+    if est.edges:
+        text += f"\n  = 1 in {1 / est.p:.0f}"
     _emit(args, out, text)
+
+
+# --- figures and the reproduction -----------------------------------------------------
+
+def _cmd_fig3(args):
+    from .figures import plot_fig3
+    from .physics import Launch, trajectory
+    coin = _coin(args)
+    tr = trajectory(coin, Launch(args.z_drop, args.theta).check(coin), _numerics(args))
+    plot_fig3(tr).savefig(args.out, dpi=130)
+    out = dict(tr.summary(), png=args.out)
+    _emit(args, out, f"{args.out}: {out['outcome']} after {out['impacts']} impacts")
+
+
+def _cmd_reproduce(args):
+    from .report import reproduce
+    progress = not args.quiet and sys.stderr.isatty()
+    rep = reproduce(args.out, quick=not args.full, seed=args.seed, progress=progress)
+    files = {k: str(v) for k, v in rep.files.items()}
+    out = {"out": args.out, "files": files, "seconds": rep.seconds, "quick": not args.full,
+           "seed": args.seed}
+    _emit(args, out, f"wrote {', '.join(files.values())} to {args.out}/ in {rep.seconds['total']:.0f} s")
 
 
 # --- bench ----------------------------------------------------------------------
@@ -248,6 +242,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     _add_numerics(p)
     p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("fig3", help="redraw the paper's Fig. 3 (Z against theta) as a PNG")
+    _add_coin(p, beta=0.4, gamma=0.8)
+    p.add_argument("--z-drop", type=float, default=4.0)
+    p.add_argument("--theta", type=float, default=1.489)
+    p.add_argument("--out", default="fig3.png")
+    _add_numerics(p)
+    p.set_defaults(func=_cmd_fig3)
+
+    p = sub.add_parser("reproduce", help="the paper's figures, Table I, pound and nickel into a folder")
+    speed = p.add_mutually_exclusive_group()
+    speed.add_argument("--quick", action="store_true", help="the default: about 3 minutes on 2 cores")
+    speed.add_argument("--full", action="store_true", help="publication precision (long)")
+    p.add_argument("--out", default="report")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_reproduce)
 
     for p in sub.choices.values():
         p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
