@@ -54,14 +54,14 @@ def test_pe_point_is_deterministic_for_a_seed():
     assert a.edges != c.edges or a.seed != c.seed
 
 
-def test_pe_point_draws_the_same_tosses_as_the_cli():
-    cli = pytest.importorskip("coin_env.cli")
-    if not hasattr(cli, "plain_estimate"):
-        pytest.skip("coin_env.cli.plain_estimate not available")
-    from coin_env.physics import Numerics
+def test_pe_point_draws_the_same_tosses_as_the_cli(capsys):
+    import json
+
+    from coin_env.cli import main
     e = ex.pe_point(0.25, 0.4, 500.0, 3000, seed=3)
-    out = cli.plain_estimate(Coin(0.25, 0.4), 500.0, 3000, 3, Numerics())
-    assert (out["edges"], out["tosses"]) == (e.edges, e.tosses)
+    assert main(e.command.split()[1:] + ["--json", "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert (out["edges"], out["tosses"], out["ci95"]) == (e.edges, e.tosses, [e.ci_lo, e.ci_hi])
 
 
 def test_clopper_pearson_edge_cases():

@@ -13,6 +13,23 @@ vanishes at Z = Z_lift = E - sqrt(E^2 - 1 - k^2) (a root of
 2 Z (E - Z) = y^2 + k^2 with y^2 = 1 - Z^2). The paper states the normal force
 never vanishes; that holds only for E < 1 + k^2/2, so lift-off is detected and
 followed by free flight.
+
+Scene effects are compile-time specialisations of these same functions (numba
+literal flags, see ``params.py``); with every flag at its default the compiled
+code is the paper's:
+
+* ``law`` (``restitution``): gamma constant, or gamma(v) = min(1, gamma0 (|U'|/v_ref)^-p)
+  evaluated at the pre-impact normal speed |U'| of the striking corner (units sqrt(g x
+  half-diagonal)); p = 0 gives gamma0 exactly (x ** -0.0 == 1.0).
+* ``friction`` (``friction_impulse``): Coulomb friction AT IMPACTS ONLY. The floor
+  stays frictionless while the coin slides along the collision line (``slide``);
+  sliding-with-friction would need time integration and is not implemented.
+* ``rock`` (``slide``, used by the "rest" stop rule): with E < 1 a sliding corner can
+  turn back where Z = E before reaching its peak, and slides back to the cusp behind it.
+* ``cusp`` (``slide``): CUSP_PAPER lets the corner coming into contact strike
+  (paper); CUSP_PLASTIC ends the slide with a perfectly plastic two-point contact
+  (both corners stick: V = omega = 0), the documented stand-in for Feldberg et al.'s
+  (ref. 7) continuation, which the paper does not specify.
 """
 
 import math
@@ -22,8 +39,9 @@ from numba import njit
 
 from .codes import CUSP, FLIGHT, LIFTOFF
 from .flight import TWO_PI, corner_signs, reduce_angle
-from .params import (C_CUSPS, C_LIFTOFFS, P_BETA, P_K2, P_WITH_TIME, S_CORNER, S_MODE,
-                     S_OMEGA, S_T, S_THETA, S_V, S_Z)
+from .params import (C_CUSPS, C_LIFTOFFS, CUSP_PLASTIC, LAW_POWER, P_BETA, P_EXPONENT, P_GAMMA,
+                     P_K2, P_V_REF, P_WITH_TIME, S_CORNER, S_MODE, S_OMEGA, S_T, S_THETA, S_V,
+                     S_VX, S_Z)
 
 HALF_PI = 0.5 * math.pi
 QUARTER_PI = 0.25 * math.pi
@@ -52,6 +70,64 @@ def apply_impulse(state, y, u, k2, e):
 
 
 @njit(cache=True)
+def restitution(u, params, law=0):
+    """Coefficient of restitution for a corner striking with normal speed u < 0.
+
+    law = LAW_CONSTANT: the paper's constant gamma. law = LAW_POWER:
+    gamma(v) = min(1, gamma0 (|u| / v_ref)^-p), with gamma0 in P_GAMMA.
+    """
+    if law == LAW_POWER:
+        g = params[P_GAMMA] * (abs(u) / params[P_V_REF]) ** (-params[P_EXPONENT])
+        return min(1.0, g)
+    return params[P_GAMMA]
+
+
+@njit(cache=True)
+def friction_impulse(state, y, u, k2, e, mu):
+    """Coulomb friction impulse at an impact, applied after the normal impulse of eqs. (10)-(11).
+
+    ``state`` holds the post-normal-impulse velocities and the horizontal velocity
+    S_VX; (y, u, e) are the lever arm, pre-impact normal speed and restitution of
+    the normal impulse Pn = -(1 + e) u k^2 / (k^2 + y^2) > 0 just applied. The
+    contact corner sits at depth Z below the centre, so its horizontal velocity is
+    W = Vx + Z omega, and a horizontal impulse Pt changes Vx by Pt and omega by
+    Z Pt / k^2, hence W by Pt (1 + Z^2/k^2). The impulse sticks (W'' = 0) if the
+    impulse needed is at most mu Pn, otherwise slides with |Pt| = mu Pn opposing
+    the slip. Either way the kinetic energy change Pt W + (1 + Z^2/k^2) Pt^2 / 2
+    is <= 0, so energy never rises. mu = 0 gives Pt = +-0.0 and leaves the state
+    bit-for-bit unchanged. Returns Pt.
+    """
+    pn = -(1.0 + e) * u * k2 / (k2 + y * y)
+    z = state[S_Z]
+    w = state[S_VX] + z * state[S_OMEGA]
+    pt = -w / (1.0 + z * z / k2)              # the sticking impulse
+    lim = mu * pn
+    if not abs(pt) <= lim:
+        pt = math.copysign(lim, pt)           # slides: |Pt| = mu Pn against the slip
+    state[S_VX] += pt
+    state[S_OMEGA] += z * pt / k2
+    return pt
+
+
+@njit(cache=True)
+def _turn_time(e, k2, phi_a, phi_t):
+    """Sliding time between phi_a and the turning point phi_t (cos phi_t = E < 1).
+
+    phi = phi_t + (phi_a - phi_t) s^2 removes the inverse-square-root singularity.
+    """
+    span = phi_a - phi_t
+    acc = 0.0
+    for i in range(_GL_X.shape[0]):
+        s = 0.5 * (_GL_X[i] + 1.0)
+        p = phi_t + span * s * s
+        sp = math.sin(p)
+        gap = e - math.cos(p)
+        if gap > 0.0:
+            acc += _GL_W[i] * 2.0 * s * math.sqrt((sp * sp + k2) / (2.0 * gap))
+    return 0.5 * abs(span) * acc
+
+
+@njit(cache=True)
 def _slide_time(e, k2, phi0, phi1):
     """Elapsed sliding time, int |dphi| sqrt((sin^2 phi + k^2) / (2 (E - cos phi))).
 
@@ -75,13 +151,18 @@ def _slide_time(e, k2, phi0, phi1):
 
 
 @njit(cache=True)
-def slide(state, counters, params):
+def slide(state, counters, params, rock=0, cusp=0):
     """Slide on the contact corner to the end of its collision-line segment (Fig. 3).
 
     Returns LIFTOFF where the normal force vanishes first, otherwise CUSP at
     theta = n pi/2, where the paper lets the corner coming into contact strike
     (the strike is found by the next flight search as a zero-time impact).
     Sets the mode back to FLIGHT either way.
+
+    Flags (compile-time): ``rock`` handles E < 1 (reached only under the "rest"
+    stop rule): a corner sliding up towards its peak turns where Z = E and slides
+    back to the cusp behind it. ``cusp`` = CUSP_PLASTIC ends a slide at a cusp
+    with a plastic two-point contact (V = omega = 0).
     """
     beta, k2 = params[P_BETA], params[P_K2]
     c = int(state[S_CORNER])
@@ -96,6 +177,30 @@ def slide(state, counters, params):
     seg_lo = j2 * (beta - QUARTER_PI) - QUARTER_PI
     seg_hi = seg_lo + HALF_PI
     phi0 = min(max(phi0, seg_lo), seg_hi)
+
+    if rock:
+        if e < 1.0 and sigma * phi0 < 0.0:
+            # E < 1: rocks up to the turning point Z = E and back to the cusp behind it
+            phi_t = -sigma * math.acos(e)
+            phi1 = seg_lo if sigma > 0.0 else seg_hi
+            if params[P_WITH_TIME] != 0.0:
+                state[S_T] += _turn_time(e, k2, phi0, phi_t) + _turn_time(e, k2, phi1, phi_t)
+            sigma = -sigma
+            z = math.cos(phi1)
+            y = math.sin(phi1)
+            rate = sigma * math.sqrt(max(2.0 * (e - z), 0.0) / (y * y + k2))
+            state[S_THETA] = theta0 + (phi1 - phi0)
+            reduce_angle(state)
+            state[S_Z] = z
+            if cusp == CUSP_PLASTIC:
+                state[S_V] = 0.0
+                state[S_OMEGA] = 0.0
+            else:
+                state[S_V] = -y * rate
+                state[S_OMEGA] = rate
+            state[S_MODE] = FLIGHT
+            counters[C_CUSPS] += 1
+            return CUSP
 
     dist = (seg_hi - phi0) if sigma > 0.0 else (phi0 - seg_lo)
     event = CUSP
@@ -121,6 +226,10 @@ def slide(state, counters, params):
     state[S_Z] = z
     state[S_V] = -y * rate                     # the contact corner keeps U = 0
     state[S_OMEGA] = rate
+    if cusp == CUSP_PLASTIC:
+        if event == CUSP:                      # plastic two-point contact: both corners stick
+            state[S_V] = 0.0
+            state[S_OMEGA] = 0.0
     state[S_MODE] = FLIGHT
     if event == LIFTOFF:
         counters[C_LIFTOFFS] += 1

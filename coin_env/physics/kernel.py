@@ -3,21 +3,33 @@ over it; ``toss_batch`` runs many tosses in parallel. Every path (batch, trace,
 Gymnasium env) calls these same compiled functions.
 
 Units: g = 1, m = 1, half-diagonal = 1 (paper, Sec. II).
+
+Scene effects are compile-time specialisations of these same functions, selected by
+four integer flags (``params.py``): ``stop`` (STOP_ENERGY | STOP_FIRST_IMPACT |
+STOP_REST), ``law`` (LAW_CONSTANT | LAW_POWER), ``friction`` (0 | 1) and ``cusp``
+(CUSP_PAPER | CUSP_PLASTIC). The flags are numba literals: ``toss_batch_fx`` and
+``toss_fx`` force them with ``numba.literally`` and hand them down as literals, and
+``next_event``/``toss`` default them to the paper (numba ``Omitted`` constants), so
+every ``if flag`` is resolved by numba's dead-branch pruning before lowering. An
+effect that is off does not exist in the compiled loop; each combination compiles
+once and is cached on disk (cache=True) like the paper kernel. ``toss_batch`` (the
+paper) is ``toss_batch_fx`` with every flag 0.
 """
 
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import literally, njit, prange
 
 from .codes import (BUDGET, EDGE, FIXED, FLIGHT, HEADS, IMPACT, LAUNCH, SLIDE_START, SLIDING,
                     TAILS, TRUNCATED)
 from .flight import (advance, corner_geometry, corner_signs, drop_to_unit_height, lift_window,
                      next_root)
-from .impact import apply_impulse, energy, slide
+from .impact import apply_impulse, energy, friction_impulse, restitution, slide
 from .params import (C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, N_COUNTERS, N_STATE,
-                     P_BETA, P_CONTACT_TOL, P_COSB, P_GAMMA, P_K2, P_MAX_ITER, P_SINB,
-                     P_SLIDE_TOL, S_CORNER, S_MODE, S_OMEGA, S_T, S_THETA, S_TURNS, S_V, S_Z)
+                     N_STATE_FRICTION, P_BETA, P_CONTACT_TOL, P_COSB, P_K2, P_MAX_ITER, P_MU,
+                     P_REST_TOL, P_SINB, P_SLIDE_TOL, S_CORNER, S_MODE, S_OMEGA, S_T, S_THETA,
+                     S_TURNS, S_V, S_VX, S_Z, STOP_FIRST_IMPACT, STOP_REST)
 
 # trace columns
 L_T, L_Z, L_V, L_THETA, L_OMEGA, L_EVENT, L_CORNER, L_ENERGY = range(8)
@@ -47,7 +59,7 @@ def init_state(state, counters, z, v, theta, omega):
 
 
 @njit(cache=True)
-def _flight(state, counters, params):
+def _flight(state, counters, params, law=0, friction=0):
     """Fly to the next contact (Case 1 / Case 2 of Sec. II) and resolve it.
 
     Each Case-2 step is the smallest of the four corners' lower-bound roots of
@@ -58,6 +70,9 @@ def _flight(state, counters, params):
     impact (eqs. 10-11); a resting one starts sliding after its normal speed is
     removed (the limit of the accumulating bounces of Fig. 3). A resting corner
     that lifts is bounded by ``lift_window`` instead, so it never stalls the step.
+
+    Flags: ``law`` picks the restitution law (``impact.restitution``); ``friction``
+    adds the Coulomb impulse (``impact.friction_impulse``) after each normal impulse.
     """
     sinb, cosb, k2 = params[P_SINB], params[P_COSB], params[P_K2]
     tol = params[P_CONTACT_TOL]
@@ -100,10 +115,15 @@ def _flight(state, counters, params):
         if hit >= 0:
             state[S_CORNER] = hit
             if hit_u < -vrest:
-                apply_impulse(state, hit_y, hit_u, k2, params[P_GAMMA])   # eqs. (10)-(11)
+                e = restitution(hit_u, params, law)
+                apply_impulse(state, hit_y, hit_u, k2, e)   # eqs. (10)-(11)
+                if friction:
+                    friction_impulse(state, hit_y, hit_u, k2, e, params[P_MU])
                 counters[C_IMPACTS] += 1
                 return IMPACT
             apply_impulse(state, hit_y, hit_u, k2, 0.0)     # remove the residual normal speed
+            if friction:
+                friction_impulse(state, hit_y, hit_u, k2, 0.0, params[P_MU])
             state[S_MODE] = SLIDING
             counters[C_SLIDES] += 1
             return SLIDE_START
@@ -112,17 +132,49 @@ def _flight(state, counters, params):
 
 
 @njit(cache=True)
-def next_event(state, counters, params):
+def rest_energy(theta, params):
+    """Energy of the coin at rest in the basin of theta: cos(beta) on edge, sin(beta) flat."""
+    r = theta % math.pi
+    if abs(r - 0.5 * math.pi) < params[P_BETA]:
+        return params[P_COSB]
+    return params[P_SINB]
+
+
+@njit(cache=True)
+def is_fixed(state, counters, params, stop=0):
+    """The stop rule: True once the outcome is fixed.
+
+    STOP_ENERGY (paper, Sec. II): E < 1, with E = Z + V^2/2 + k^2 omega^2/2.
+    STOP_FIRST_IMPACT (Keller, ref. 3): after the first contact event.
+    STOP_REST: E <= E_rest + rest_tol, E_rest = cos(beta) on edge, sin(beta) flat.
+    With friction E still excludes the horizontal kinetic energy Vx^2/2: the floor
+    is frictionless between impacts, so a coin lying still may glide for ever and
+    E + Vx^2/2 < 1 might never be reached. Caveat: a later friction impulse can turn
+    some of Vx^2/2 into rotation, so with friction E < 1 is not a proof that the
+    outcome is fixed (``coin_env/SCENES.md`` measures how often "rest" disagrees).
+    """
+    if stop == STOP_FIRST_IMPACT:
+        return counters[C_EVENTS] > 0
+    if stop == STOP_REST:
+        return energy(state, params[P_K2]) <= rest_energy(state[S_THETA], params) + params[P_REST_TOL]
+    return energy(state, params[P_K2]) < 1.0
+
+
+@njit(cache=True)
+def next_event(state, counters, params, stop=0, law=0, friction=0, cusp=0):
     """Advance a toss to its next event and return the event code (codes.py).
 
-    FIXED (E < 1, the stop rule of Sec. II) leaves the state unchanged.
+    FIXED (the stop rule, ``is_fixed``; paper: E < 1, Sec. II) leaves the state
+    unchanged. The flags default to the paper (see the module docstring).
     """
-    if energy(state, params[P_K2]) < 1.0:
+    if is_fixed(state, counters, params, stop):
         return FIXED
     counters[C_EVENTS] += 1
     if state[S_MODE] == SLIDING:
-        return slide(state, counters, params)
-    return _flight(state, counters, params)
+        if stop == STOP_REST:
+            return slide(state, counters, params, 1, cusp)     # below E = 1 a slide can turn back
+        return slide(state, counters, params, 0, cusp)
+    return _flight(state, counters, params, law, friction)
 
 
 @njit(cache=True)
@@ -135,7 +187,7 @@ def outcome(theta, beta):
 
 
 @njit(cache=True, inline="always")
-def _record(log, n, state, event, k2):
+def _record(log, n, state, event, k2, friction=0):
     log[n, L_T] = state[S_T]
     log[n, L_Z] = state[S_Z]
     log[n, L_V] = state[S_V]
@@ -143,29 +195,35 @@ def _record(log, n, state, event, k2):
     log[n, L_OMEGA] = state[S_OMEGA]
     log[n, L_EVENT] = event
     log[n, L_CORNER] = state[S_CORNER]
-    log[n, L_ENERGY] = energy(state, k2)
+    if friction:
+        vx = state[S_VX]
+        log[n, L_ENERGY] = energy(state, k2) + 0.5 * vx * vx     # total, with Vx^2/2
+    else:
+        log[n, L_ENERGY] = energy(state, k2)
 
 
 @njit(cache=True)
-def toss(state, counters, params, max_events, log):
+def toss(state, counters, params, max_events, log, stop=0, law=0, friction=0, cusp=0):
     """Run one toss from ``state`` until the outcome is fixed or the budget is spent.
 
     ``log`` is an (m, N_LOG) array: row 0 gets the launch and row n the n-th
     event, as long as rows remain; m = 0 records nothing. Returns the outcome
     code; TRUNCATED if ``max_events`` events (or one search's iterations) ran out.
-    Returns also the number of log rows written.
+    Returns also the number of log rows written. The flags default to the paper;
+    with friction the state has N_STATE_FRICTION entries (S_VX) and the log's
+    energy column is the total energy E + Vx^2/2.
     """
     k2 = params[P_K2]
     rows = 0
     if log.shape[0] > 0:
-        _record(log, 0, state, LAUNCH, k2)
+        _record(log, 0, state, LAUNCH, k2, friction)
         rows = 1
     while True:
-        if counters[C_EVENTS] >= max_events and energy(state, k2) >= 1.0:
+        if counters[C_EVENTS] >= max_events and not is_fixed(state, counters, params, stop):
             return TRUNCATED, rows
-        event = next_event(state, counters, params)
+        event = next_event(state, counters, params, stop, law, friction, cusp)
         if rows < log.shape[0]:
-            _record(log, rows, state, event, k2)
+            _record(log, rows, state, event, k2, friction)
             rows += 1
         if event == FIXED:
             return outcome(state[S_THETA], params[P_BETA]), rows
@@ -177,27 +235,57 @@ N_BATCH_COUNTS = 5   # impacts, slides, liftoffs, cusps, events
 N_FINAL = 5          # t, Z, V, theta (unwrapped), omega
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
+def toss_fx(state, counters, params, max_events, log, stop, law, friction, cusp):
+    """``toss`` with the effect flags forced to compile-time literals (scene traces)."""
+    stop = literally(stop)
+    law = literally(law)
+    friction = literally(friction)
+    cusp = literally(cusp)
+    return toss(state, counters, params, max_events, log, stop, law, friction, cusp)
+
+
+@njit(cache=True)
 def toss_batch(z, v, theta, omega, params, max_events):
-    """Run n tosses in parallel (chunks of 256 per thread task).
+    """Run n tosses of the paper's model in parallel: ``toss_batch_fx`` with every flag 0.
 
     Returns outcomes (int8, (n,)), counters (int32, (n, 5): impacts, slides,
     lift-offs, cusps, events) and final states (float64, (n, 5): t, Z, V,
     unwrapped theta, omega).
     """
+    return toss_batch_fx(z, v, theta, omega, params, max_events, 0, 0, 0, 0)
+
+
+@njit(cache=True, parallel=True)
+def toss_batch_fx(z, v, theta, omega, params, max_events, stop, law, friction, cusp):
+    """Run n tosses in parallel (chunks of 256 per thread task), specialised on the flags.
+
+    The flags (see the module docstring) are forced to literals, so each
+    combination is its own cached compilation. With friction every toss starts
+    with Vx = 0. Returns as ``toss_batch``.
+    """
+    stop = literally(stop)
+    law = literally(law)
+    friction = literally(friction)
+    cusp = literally(cusp)
     n = theta.shape[0]
     outcomes = np.empty(n, np.int8)
     counts = np.empty((n, N_BATCH_COUNTS), np.int32)
     final = np.empty((n, N_FINAL))
     chunk = 256
     n_chunks = (n + chunk - 1) // chunk
+    n_state = N_STATE
+    if friction:
+        n_state = N_STATE_FRICTION
     for ic in prange(n_chunks):
-        state = np.empty(N_STATE)
+        state = np.empty(n_state)
         counters = np.zeros(N_COUNTERS, np.int64)
         no_log = np.empty((0, N_LOG))
         for i in range(ic * chunk, min(n, (ic + 1) * chunk)):
             init_state(state, counters, z[i], v[i], theta[i], omega[i])
-            res, _ = toss(state, counters, params, max_events, no_log)
+            if friction:
+                state[S_VX] = 0.0
+            res, _ = toss(state, counters, params, max_events, no_log, stop, law, friction, cusp)
             outcomes[i] = res
             for j in range(N_BATCH_COUNTS - 1):
                 counts[i, j] = counters[C_IMPACTS + j]

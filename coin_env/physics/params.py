@@ -24,7 +24,12 @@ P_CONTACT_TOL = 5
 P_SLIDE_TOL = 6
 P_MAX_ITER = 7
 P_WITH_TIME = 8
-N_PARAMS = 9
+# scene effects (read only by the kernel specialisations that switch them on)
+P_MU = 9           # Coulomb friction coefficient at impacts (friction flag)
+P_V_REF = 10       # reference normal speed of the power restitution law (law flag)
+P_EXPONENT = 11    # exponent p of gamma(v) = min(1, gamma0 (|U'|/v_ref)^-p); P_GAMMA holds gamma0
+P_REST_TOL = 12    # "rest" stop rule: at rest once E <= E_rest + rest_tol
+N_PARAMS = 13
 
 # --- state vector (float64) --------------------------------------------------
 S_T = 0        # time since the drop
@@ -36,6 +41,19 @@ S_TURNS = 5    # whole turns removed from theta (theta_unwrapped = theta + 2 pi 
 S_MODE = 6     # codes.FLIGHT or codes.SLIDING
 S_CORNER = 7   # corner of the last contact event (0..3), or -1
 N_STATE = 8
+S_VX = 8       # horizontal velocity of the centre: exists only in the friction specialisation
+N_STATE_FRICTION = 9
+
+# --- compile-time effect flags (numba literal arguments of the kernel) --------
+# Each combination compiles once and is cached; an effect that is off is pruned
+# from the compiled loop (numba's dead-branch pruning of literal arguments).
+STOP_ENERGY = 0        # paper, Sec. II: stop once E < 1
+STOP_FIRST_IMPACT = 1  # Keller (ref. 3): classify by theta at the first contact
+STOP_REST = 2          # follow the coin until it lies still (E <= E_rest + rest_tol)
+LAW_CONSTANT = 0       # constant gamma (paper)
+LAW_POWER = 1          # gamma(v) = min(1, gamma0 (|U'|/v_ref)^-p)
+CUSP_PAPER = 0         # paper: the corner coming into contact strikes
+CUSP_PLASTIC = 1       # alternative ("feldberg" in scenes): plastic two-point contact, the coin stops dead
 
 # --- per-toss counters (int64) -----------------------------------------------
 C_EVENTS = 0
@@ -151,8 +169,14 @@ class Numerics:
         object.__setattr__(self, "slide_tol", slide)
 
 
-def pack(coin: Coin, numerics: Numerics = Numerics(), with_time: bool = True) -> np.ndarray:
-    """Packed float64 parameter vector for the kernel; sin, cos and k**2 are derived here only."""
+def pack(coin: Coin, numerics: Numerics = Numerics(), with_time: bool = True, *,
+         mu: float = 0.0, v_ref: float = 1.0, exponent: float = 0.0,
+         rest_tol: float = 1e-9) -> np.ndarray:
+    """Packed float64 parameter vector for the kernel; sin, cos and k**2 are derived here only.
+
+    ``mu``, ``v_ref``, ``exponent`` and ``rest_tol`` are read only by the kernel
+    specialisations whose flags switch those effects on (validated by ``coin_env.scenes``).
+    """
     p = np.empty(N_PARAMS)
     p[P_BETA] = coin.beta
     p[P_SINB] = math.sin(coin.beta)
@@ -163,6 +187,10 @@ def pack(coin: Coin, numerics: Numerics = Numerics(), with_time: bool = True) ->
     p[P_SLIDE_TOL] = numerics.slide_tol
     p[P_MAX_ITER] = numerics.max_iter
     p[P_WITH_TIME] = 1.0 if with_time else 0.0
+    p[P_MU] = mu
+    p[P_V_REF] = v_ref
+    p[P_EXPONENT] = exponent
+    p[P_REST_TOL] = rest_tol
     return p
 
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from . import kernel
 from .codes import Event, Outcome
-from .params import N_COUNTERS, N_STATE, Coin, Launch, Numerics, pack
+from .params import N_COUNTERS, N_STATE, N_STATE_FRICTION, S_VX, Coin, Launch, Numerics, pack
 
 
 def _as_float_array(name: str, x, n: int | None = None) -> np.ndarray:
@@ -68,6 +68,61 @@ def run_batch(coin: Coin, theta_drop, z_drop, v_drop=0.0, omega_drop=0.0,
             Launch(z[i], theta[i], v[i], om[i]).check(coin)
     outcomes, counts, final = kernel.toss_batch(z, v, theta, om, pack(coin, numerics, with_time=False),
                                                 numerics.max_events)
+    return BatchResult(outcomes, counts[:, 0], counts[:, 1], counts[:, 2], counts[:, 3], counts[:, 4],
+                       final)
+
+
+_FX_ENTRY: dict = {}
+
+
+def _fx_entry(dispatcher, args, flags):
+    """The compiled specialisation of ``dispatcher`` for literal ``flags``, loaded once.
+
+    Calling a ``literally`` kernel from Python re-runs the failing non-literal typing
+    on every call (~15 ms); compiling the literal signature once (from the disk
+    cache when present) and calling its entry point avoids that.
+    """
+    import numba
+    from numba import types
+
+    key = (dispatcher.py_func.__name__, tuple(numba.typeof(a) for a in args), flags)
+    entry = _FX_ENTRY.get(key)
+    if entry is None:
+        sig = key[1] + tuple(types.literal(int(f)) for f in flags)
+        dispatcher.compile(sig)
+        entry = dispatcher.overloads[sig].entry_point
+        _FX_ENTRY[key] = entry
+    return entry
+
+
+def run_batch_fx(coin: Coin, theta_drop, z_drop, v_drop=0.0, omega_drop=0.0,
+                 numerics: Numerics = Numerics(), check: bool = True, *, stop: int = 0,
+                 law: int = 0, friction: int = 0, cusp: int = 0, mu: float = 0.0,
+                 v_ref: float = 1.0, exponent: float = 0.0, rest_tol: float = 1e-9) -> BatchResult:
+    """``run_batch`` through the kernel specialised on the effect flags (``params.py``).
+
+    With every flag 0 the compiled code is the paper kernel's (``toss_batch`` is
+    ``toss_batch_fx`` with flags 0), so outcomes equal ``run_batch``'s bit for bit.
+    Values are trusted; ``coin_env.scenes`` validates them.
+    """
+    theta = _as_float_array("theta", theta_drop)
+    n = theta.shape[0]
+    z = _as_float_array("z_drop", z_drop, n)
+    v = _as_float_array("v_drop", v_drop, n)
+    om = _as_float_array("omega_drop", omega_drop, n)
+    if not (z.shape == v.shape == om.shape == theta.shape):
+        raise ValueError("launch arrays must have the same length")
+    if check and n:
+        depth = np.maximum(np.abs(np.sin(theta + coin.beta)), np.abs(np.sin(theta - coin.beta)))
+        bad = np.flatnonzero(~(z > depth))
+        if bad.size:
+            i = bad[0]
+            Launch(z[i], theta[i], v[i], om[i]).check(coin)
+    params = pack(coin, numerics, with_time=False, mu=mu, v_ref=v_ref, exponent=exponent,
+                  rest_tol=rest_tol)
+    args = (z, v, theta, om, params, numerics.max_events)
+    fn = _fx_entry(kernel.toss_batch_fx, args, (stop, law, friction, cusp))
+    outcomes, counts, final = fn(*args, stop, law, friction, cusp)
     return BatchResult(outcomes, counts[:, 0], counts[:, 1], counts[:, 2], counts[:, 3], counts[:, 4],
                        final)
 
@@ -148,3 +203,35 @@ def trajectory(coin: Coin, launch: Launch, numerics: Numerics = Numerics()) -> T
         impacts=int(counters[C_IMPACTS]), slides=int(counters[C_SLIDES]),
         liftoffs=int(counters[C_LIFTOFFS]), cusps=int(counters[C_CUSPS]),
         iterations=int(counters[C_ITERATIONS]))
+
+
+def trajectory_fx(coin: Coin, launch: Launch, numerics: Numerics = Numerics(), *, stop: int = 0,
+                  law: int = 0, friction: int = 0, cusp: int = 0, mu: float = 0.0,
+                  v_ref: float = 1.0, exponent: float = 0.0, rest_tol: float = 1e-9):
+    """``trajectory`` through ``kernel.toss_fx`` specialised on the effect flags.
+
+    Returns ``(Trajectory, vx)``: ``vx`` is the final horizontal velocity (0.0
+    without friction). With friction the trace's energy column is E + Vx^2/2.
+    """
+    from .params import C_CUSPS, C_IMPACTS, C_ITERATIONS, C_LIFTOFFS, C_SLIDES
+    launch.check(coin)
+    state = np.zeros(N_STATE_FRICTION if friction else N_STATE)
+    counters = np.zeros(N_COUNTERS, np.int64)
+    kernel.init_state(state, counters, launch.z_drop, launch.v_drop, launch.theta_drop,
+                      launch.omega_drop)
+    log = np.empty((numerics.max_events + 2, kernel.N_LOG))
+    params = pack(coin, numerics, mu=mu, v_ref=v_ref, exponent=exponent, rest_tol=rest_tol)
+    args = (state, counters, params, numerics.max_events, log)
+    fn = _fx_entry(kernel.toss_fx, args, (stop, law, friction, cusp))
+    code, rows = fn(*args, stop, law, friction, cusp)
+    log = log[:rows]
+    tr = Trajectory(
+        coin=coin, launch=launch, outcome=Outcome(int(code)),
+        time=log[:, kernel.L_T].copy(), z=log[:, kernel.L_Z].copy(), v=log[:, kernel.L_V].copy(),
+        theta=log[:, kernel.L_THETA].copy(), omega=log[:, kernel.L_OMEGA].copy(),
+        event=log[:, kernel.L_EVENT].astype(np.int8), corner=log[:, kernel.L_CORNER].astype(np.int8),
+        energy=log[:, kernel.L_ENERGY].copy(),
+        impacts=int(counters[C_IMPACTS]), slides=int(counters[C_SLIDES]),
+        liftoffs=int(counters[C_LIFTOFFS]), cusps=int(counters[C_CUSPS]),
+        iterations=int(counters[C_ITERATIONS]))
+    return tr, (float(state[S_VX]) if friction else 0.0)
