@@ -13,6 +13,6 @@ if "CoinToss-v0" not in _gym.registry:
         id="CoinToss-v0",
         entry_point="coin_env.envs.coin_toss:CoinTossEnv",
         vector_entry_point="coin_env.envs.coin_toss:CoinTossVectorEnv",
-        # a US nickel (beta ~ 0.04, Murray-Teare Sec. III) dropped from 1e4 half-diagonals
-        kwargs={"beta": 0.04, "gamma": 0.4, "k": 0.5, "z_drop": 10000.0},
+        # no kwargs: the constructor's defaults (a US nickel, beta 0.04, gamma 0.4, dropped
+        # from 1e4 half-diagonals) apply, and a scene's fields are not overridden by them
     )

@@ -196,12 +196,43 @@ def _count(counter, tosses, edges, truncated):
         raise TypeError(f"counter must be a TossCounter or a mutable mapping, got {type(counter)!r}")
 
 
-def edge_sampler(coin: Coin, z_drop: float, numerics: Numerics = Numerics(), counter=None):
-    """A sampler ``sampler(n, rng) -> (n,) bool`` of edge landings for ``stats``.
+def paper_scene(coin: Coin, z_drop: float, numerics: Numerics = Numerics()):
+    """The paper's toss as a ``Scene``: theta_d ~ U[0, pi), V_d = omega_d = 0, no extra effects."""
+    from .scenes import Body, Floor, Rules, Scene
+    from .scenes import Launch as SceneLaunch
+    return Scene(Body(beta=coin.beta, k=coin.k), Floor(gamma=coin.gamma), SceneLaunch(z_drop=z_drop),
+                 Rules(contact_tol=numerics.contact_tol, slide_tol=numerics.slide_tol,
+                       max_events=numerics.max_events, max_iter=numerics.max_iter))
 
-    Each call draws theta_d ~ U[0, pi) from ``rng`` and runs ``run_batch``
-    (V_d = omega_d = 0). Truncated tosses count as non-edge; they are added to
-    ``counter`` (a ``TossCounter`` or a dict), with the tosses and edges.
+
+def scene_sampler(scene, counter=None):
+    """A sampler ``sampler(n, rng) -> (n,) bool`` of edge landings of a scene, for ``stats``.
+
+    Each call draws theta_d from the scene's distribution with ``rng`` and runs the
+    kernel specialised on the scene's effects (``run_batch_fx``), in chunks of ``BATCH``.
+    Truncated tosses count as non-edge; they are added to ``counter`` (a
+    ``TossCounter`` or a dict), with the tosses and edges.
+    """
+    from .physics.simulate import run_batch_fx
+    coin, numerics, flags = scene.coin(), scene.numerics(), scene.flags()
+    z_drop, v_drop, omega_drop = scene.z_drop, scene.launch.v_drop, scene.launch.omega_drop
+
+    def sampler(n, rng):
+        n = int(n)
+        out = np.empty(n, dtype=bool)
+        for start in range(0, n, BATCH):
+            m = min(BATCH, n - start)
+            theta = scene.draw_theta(m, rng)
+            res = run_batch_fx(coin, theta, z_drop, v_drop, omega_drop, numerics, check=False, **flags)
+            out[start:start + m] = res.edge
+            _count(counter, m, np.count_nonzero(res.edge), np.count_nonzero(res.truncated))
+        return out
+
+    return sampler
+
+
+def edge_sampler(coin: Coin, z_drop: float, numerics: Numerics = Numerics(), counter=None):
+    """``scene_sampler`` of the paper's toss (``paper_scene``): theta_d ~ U[0, pi), V_d = omega_d = 0.
 
     Raises
     ------
@@ -211,19 +242,7 @@ def edge_sampler(coin: Coin, z_drop: float, numerics: Numerics = Numerics(), cou
     z_drop = float(z_drop)
     if not z_drop > 1.0:
         raise ValueError(f"z_drop must be > 1 for uniformly random theta_d, got {z_drop!r}")
-
-    def sampler(n, rng):
-        n = int(n)
-        out = np.empty(n, dtype=bool)
-        for start in range(0, n, BATCH):
-            m = min(BATCH, n - start)
-            theta = rng.uniform(0.0, math.pi, m)
-            res = run_batch(coin, theta, z_drop, numerics=numerics, check=False)
-            out[start:start + m] = res.edge
-            _count(counter, m, np.count_nonzero(res.edge), np.count_nonzero(res.truncated))
-        return out
-
-    return sampler
+    return scene_sampler(paper_scene(coin, z_drop, numerics), counter)
 
 
 def _simulate(coin: Coin, z_drop: float, tosses: int, seed: int, numerics: Numerics, progress=None):

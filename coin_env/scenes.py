@@ -328,17 +328,20 @@ class Launch:
         _set(self, "omega_drop", _num("launch.omega_drop", self.omega_drop))
 
 
+_NUMERICS = Numerics()   # the kernel's defaults, in one place
+
+
 @dataclass(frozen=True)
 class Rules:
     """Stop rule, cusp rule and numerics (see ``physics.Numerics`` for the knobs)."""
 
     stop: str = "energy"
     cusp: str = "paper"
-    max_events: int = 20_000
+    max_events: int = _NUMERICS.max_events
     rest_tol: float = 1e-9
-    contact_tol: float = 1e-12
-    slide_tol: float = 1e-6
-    max_iter: int = 2_000
+    contact_tol: float = _NUMERICS.contact_tol
+    slide_tol: float = _NUMERICS.slide_tol
+    max_iter: int = _NUMERICS.max_iter
 
     def __post_init__(self):
         _choice("rules.stop", self.stop, tuple(STOP_RULES))

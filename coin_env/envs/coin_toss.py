@@ -6,11 +6,18 @@ cross-section = 1; theta = 0 lies flat heads-up, pi/2 stands on edge, pi tails-u
 The env never integrates anything itself: a passive step is one call of
 ``kernel.next_event``, a launch-control step one ``kernel.toss``, and the vector
 env's launch step one ``kernel.toss_batch`` over all sub-environments.
+
+With a ``scene`` (``coin_env.scenes``) the same functions run specialised on the
+scene's effect flags: ``next_event``, ``toss_fx`` and ``toss_batch_fx`` compiled for
+the literal flags by ``physics.simulate._fx_entry``, the entry points that
+``run_batch_fx`` and ``trajectory_fx`` use. With every flag 0 that compiled code is
+the paper kernel's, so a paper scene reproduces the scene-less env bit for bit.
 """
 
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,9 +31,11 @@ from gymnasium.vector.utils import batch_space
 from ..physics import Coin, Event, Launch, Numerics, Outcome, kernel
 from ..physics.codes import BUDGET, FIXED, TRUNCATED
 from ..physics.impact import energy as _energy_jit
-from ..physics.params import (C_EVENTS, C_IMPACTS, C_LIFTOFFS, C_SLIDES, N_COUNTERS, N_STATE,
-                              S_OMEGA, S_THETA, S_TURNS, S_V, S_Z, pack)
-from ..physics.simulate import new_state
+from ..physics.params import (C_EVENTS, C_IMPACTS, C_LIFTOFFS, C_SLIDES, LAW_CONSTANT, N_COUNTERS,
+                              N_PARAMS, N_STATE, N_STATE_FRICTION, S_OMEGA, S_THETA, S_TURNS, S_V,
+                              S_Z, STOP_ENERGY, pack)
+from ..physics.simulate import _fx_entry, new_state
+from ..scenes import Scene
 
 # eq. (2) as written in the physics package; its Python body works on scalars and on
 # arrays alike, so the single and the vector env compute E with the same expression.
@@ -40,6 +49,11 @@ _CONTROLS = (None, "launch")
 _RENDER_MODES = ("rgb_array", "human")
 _OPTION_KEYS = ("theta_drop", "z_drop", "v_drop", "omega_drop")
 _NO_LOG = np.empty((0, kernel.N_LOG))
+
+# constructor defaults (CoinToss-v0 registers no kwargs, coin_env/__init__.py); the
+# signature uses None so that a scene's value can be told from a default
+_DEFAULTS = {"beta": 0.04, "gamma": 0.4, "k": 0.5, "z_drop": 1e4, "v_drop": 0.0, "omega_drop": 0.0,
+             "max_events": 20000}
 
 # relative slack on the energy bound: E never increases (impacts dissipate, eq. 13; sliding
 # conserves it), up to round-off
@@ -105,10 +119,35 @@ class _Config:
     theta_bounds: tuple[float, float]
     omega_bounds: tuple[float, float] | None
     v_bounds: tuple[float, float] | None
+    # scene effects: flags (stop, law, friction, cusp) or None without a scene (the paper's
+    # kernel called with its default flags), and the effect parameters packed for the kernel
+    flags: tuple[int, int, int, int] | None = None
+    mu: float = 0.0
+    v_ref: float = 1.0
+    exponent: float = 0.0
+    rest_tol: float = 1e-9
+    scene: Scene | None = None
+    theta_scene: Scene | None = None     # draws theta_drop (a von Mises scene distribution)
 
     @property
     def params(self) -> np.ndarray:
-        return pack(self.coin, self.numerics, with_time=True)
+        if self.flags is None:
+            return pack(self.coin, self.numerics, with_time=True)
+        return pack(self.coin, self.numerics, with_time=True, mu=self.mu, v_ref=self.v_ref,
+                    exponent=self.exponent, rest_tol=self.rest_tol)
+
+    @property
+    def stop(self) -> int:
+        return STOP_ENERGY if self.flags is None else self.flags[0]
+
+    @property
+    def friction(self) -> bool:
+        return self.flags is not None and bool(self.flags[2])
+
+    @property
+    def n_state(self) -> int:
+        """Length of the kernel state: with friction it carries Vx (S_VX)."""
+        return N_STATE_FRICTION if self.friction else N_STATE
 
     @property
     def k2(self) -> float:
@@ -121,7 +160,15 @@ class _Config:
 
     @property
     def energy_max(self) -> float:
-        """Largest launch energy (eq. 2) the arguments allow; E never exceeds it."""
+        """Largest launch energy (eq. 2) the arguments allow; E never exceeds it.
+
+        Scene effects keep the bound: gamma(v) = min(1, ...) <= 1, so a power-law impact
+        dissipates as a constant-gamma one does (eq. 13); a plastic cusp stops the coin;
+        Coulomb friction at impacts never raises the total energy E + Vx^2/2, and every
+        toss starts with Vx = 0, so E (which, as in the kernel, excludes Vx^2/2) stays
+        <= E + Vx^2/2 <= the launch energy even when an impact turns some Vx^2/2 back
+        into rotation.
+        """
         v = self.v_bounds if self.v_bounds is not None and self.control == "launch" else (self.v_drop,)
         om = self.omega_bounds if self.omega_bounds is not None and self.control == "launch" \
             else (self.omega_drop,)
@@ -148,10 +195,68 @@ class _Config:
         return spaces.Box(low, high, dtype=np.float64)
 
 
+def _load_scene(scene) -> Scene:
+    """``Scene.load`` with its errors prefixed by the scene named (an unknown preset or file
+    already is: "scene must be a preset (...) or a .toml file, got 'name'")."""
+    try:
+        return Scene.load(scene)
+    except ValueError as exc:
+        msg = str(exc)
+        if msg.startswith("scene"):
+            raise
+        where = f"scene {str(scene)!r}" if isinstance(scene, (str, os.PathLike)) else "scene"
+        raise ValueError(f"{where}: {msg}") from None
+
+
+def _scene_args(scene, beta, gamma, k, z_drop, theta_drop, v_drop, omega_drop, max_events):
+    """Constructor values with a scene's fields filling in the arguments not given, and the
+    scene's effects (``_Config`` keywords); without a scene the defaults fill them in."""
+    values = {"beta": beta, "gamma": gamma, "k": k, "z_drop": z_drop, "v_drop": v_drop,
+              "omega_drop": omega_drop, "max_events": max_events}
+    # None is "not given": the scene's field, or without a scene the default, applies
+    given = {name: v is not None for name, v in values.items()}
+    if scene is None:
+        values = {name: v if given[name] else _DEFAULTS[name] for name, v in values.items()}
+        return values, theta_drop, None, {}
+    sc = _load_scene(scene)
+    flags = sc.flags()
+    la = sc.launch
+    from_scene = {"beta": sc.body.tip_angle, "gamma": sc.floor.gamma0, "k": sc.body.k,
+                  "z_drop": sc.z_drop, "v_drop": la.v_drop, "omega_drop": la.omega_drop,
+                  "max_events": sc.rules.max_events}
+    values = {name: v if given[name] else from_scene[name] for name, v in values.items()}
+    if given["gamma"]:            # an explicit gamma is the paper's constant restitution
+        flags.update(law=LAW_CONSTANT, v_ref=1.0, exponent=0.0)
+    theta_scene = None
+    if theta_drop is None:
+        dist = la.theta
+        if dist.kind == "fixed":
+            theta_drop = dist.a
+        elif dist.kind == "range":
+            theta_drop = (dist.a, dist.b)
+        elif dist.kind == "vonmises":
+            theta_scene = sc              # drawn by scene.draw_theta, in [-pi, pi]
+        # uniform: theta_drop None, the env's own uniform draw on [0, pi)
+    r = sc.rules
+    numerics = dict(contact_tol=r.contact_tol, slide_tol=r.slide_tol, max_iter=r.max_iter)
+    effects = dict(flags=(flags["stop"], flags["law"], flags["friction"], flags["cusp"]),
+                   mu=flags["mu"], v_ref=flags["v_ref"], exponent=flags["exponent"],
+                   rest_tol=flags["rest_tol"], scene=sc, theta_scene=theta_scene)
+    return values, theta_drop, numerics, effects
+
+
 def _make_config(beta, gamma, k, z_drop, theta_drop, v_drop, omega_drop, max_events, render_mode,
-                 control, target, theta_bounds, omega_bounds, v_bounds) -> _Config:
+                 control, target, theta_bounds, omega_bounds, v_bounds, scene=None) -> _Config:
+    values, theta_drop, scene_numerics, effects = _scene_args(
+        scene, beta, gamma, k, z_drop, theta_drop, v_drop, omega_drop, max_events)
+    beta, gamma, k = values["beta"], values["gamma"], values["k"]
+    z_drop, v_drop, omega_drop = values["z_drop"], values["v_drop"], values["omega_drop"]
+    max_events = values["max_events"]
     coin = Coin(beta, gamma, k)
-    numerics = Numerics(max_events=max_events)
+    if scene_numerics is None:
+        numerics = Numerics(max_events=max_events)
+    else:
+        numerics = Numerics(max_events=max_events, **scene_numerics)
     launch = Launch(z_drop, 0.0, v_drop, omega_drop)      # finiteness of z_drop, v_drop, omega_drop
     if control not in _CONTROLS:
         raise ValueError(f"control must be one of {_CONTROLS}, got {control!r}")
@@ -159,7 +264,9 @@ def _make_config(beta, gamma, k, z_drop, theta_drop, v_drop, omega_drop, max_eve
         raise ValueError(f"target must be one of {_TARGETS}, got {target!r}")
     if render_mode is not None and render_mode not in _RENDER_MODES:
         raise ValueError(f"render_mode must be None or one of {_RENDER_MODES}, got {render_mode!r}")
-    if theta_drop is None:
+    if effects.get("theta_scene") is not None:
+        theta_range = (-math.pi, math.pi)       # the support of numpy's von Mises draws
+    elif theta_drop is None:
         theta_range = (0.0, math.pi)
     elif np.ndim(theta_drop) == 0:
         try:
@@ -176,9 +283,54 @@ def _make_config(beta, gamma, k, z_drop, theta_drop, v_drop, omega_drop, max_eve
     omega_bounds = _bounds("omega_bounds", omega_bounds)
     v_bounds = _bounds("v_bounds", v_bounds)
     cfg = _Config(coin, numerics, launch.z_drop, theta_range, launch.v_drop, launch.omega_drop,
-                  control, target, render_mode, theta_bounds, omega_bounds, v_bounds)
+                  control, target, render_mode, theta_bounds, omega_bounds, v_bounds, **effects)
     _check_z_drop(coin, cfg.z_drop, cfg.launch_range)
     return cfg
+
+
+# --- the kernel entry points -----------------------------------------------------
+
+def _kernel_fn(cfg: _Config, which: str):
+    """(function, flags) for one of "next_event", "toss", "toss_batch".
+
+    Without a scene: the paper kernel's dispatchers, called as before with their
+    default flags. With a scene: the specialisation on the scene's literal flags
+    (``_fx_entry``; resolved once per env, not per step, and not pickled), called
+    with the flags appended.
+    """
+    if cfg.flags is None:
+        fn = {"next_event": kernel.next_event, "toss": kernel.toss,
+              "toss_batch": kernel.toss_batch}[which]
+        return fn, ()
+    state = np.zeros(cfg.n_state)
+    counters = np.zeros(N_COUNTERS, np.int64)
+    params = np.zeros(N_PARAMS)
+    max_events = cfg.numerics.max_events
+    if which == "next_event":
+        dispatcher, args = kernel.next_event, (state, counters, params)
+    elif which == "toss":
+        dispatcher, args = kernel.toss_fx, (state, counters, params, max_events, _NO_LOG)
+    else:
+        a = np.zeros(1)
+        dispatcher, args = kernel.toss_batch_fx, (a, a, a, a, params, max_events)
+    return _fx_entry(dispatcher, args, cfg.flags), cfg.flags
+
+
+def _fresh_state(cfg: _Config, launch: dict):
+    """Kernel state and counters of a launch; with friction the state carries Vx = 0."""
+    state, counters = new_state(Launch(**launch))
+    if cfg.friction:
+        state = np.append(state, 0.0)       # S_VX (= N_STATE): every toss starts with Vx = 0
+    return state, counters
+
+
+def _out_of_events(cfg: _Config, state, counters, params, k2: float, max_events: int) -> bool:
+    """kernel.toss's truncation rule: max_events events used and the outcome not yet fixed."""
+    if counters[C_EVENTS] < max_events:
+        return False
+    if cfg.stop == STOP_ENERGY:
+        return _energy(state, k2) >= 1.0
+    return not kernel.is_fixed(state, counters, params, cfg.stop)
 
 
 def _episode_launch(cfg: _Config, rng: np.random.Generator, options: dict | None) -> dict:
@@ -201,8 +353,11 @@ def _episode_launch(cfg: _Config, rng: np.random.Generator, options: dict | None
         values["theta_drop"] = Launch(2.0, options["theta_drop"]).theta_drop
         Launch(values["z_drop"], values["theta_drop"]).check(cfg.coin)
     else:
-        lo, hi = cfg.theta_range
-        values["theta_drop"] = lo if lo == hi else float(rng.uniform(lo, hi))
+        if cfg.theta_scene is not None:
+            values["theta_drop"] = float(cfg.theta_scene.draw_theta(1, rng)[0])
+        else:
+            lo, hi = cfg.theta_range
+            values["theta_drop"] = lo if lo == hi else float(rng.uniform(lo, hi))
         if "z_drop" in options:
             Launch(values["z_drop"], values["theta_drop"]).check(cfg.coin)
     if any(k in options for k in ("z_drop", "v_drop", "omega_drop")):
@@ -288,6 +443,11 @@ class CoinTossEnv(gym.Env):
     >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
     >>> terminated, reward in (0.0, 1.0)
     (True, True)
+    >>> env = gym.make("CoinToss-v0", scene="keller")       # Keller's first-impact rule
+    >>> obs, info = env.reset(seed=0)
+    >>> obs, reward, terminated, truncated, info = env.step(0)
+    >>> info["event"], info["impacts"], env.step(0)[2]
+    ('impact', 1, True)
 
     ```
 
@@ -315,6 +475,15 @@ class CoinTossEnv(gym.Env):
     | 4   | omega, angular velocity         | -inf | inf |
     | 5   | E = Z + V²/2 + k²ω²/2 (eq. 2)  | 0    | inf |
 
+    The Box's actual bounds are finite: E never exceeds the largest launch energy
+    (impacts dissipate, sliding conserves E), so 0 < Z <= E, |V| <= sqrt(2E) and
+    |omega| <= sqrt(2E)/k. This holds for every scene effect: a power-law
+    gamma(v) = min(1, ...) is <= 1; a plastic cusp stops the coin; with impact
+    friction E, as in the kernel, excludes the horizontal kinetic energy Vx²/2, and
+    since E + Vx²/2 never rises and Vx starts at 0, E stays below the launch energy
+    even when an impact turns some Vx²/2 back into rotation (E may then rise from
+    one event to the next; without friction it never does). Vx is not observed.
+
     ## Rewards
 
     1.0 on the terminating step if the outcome equals `target`, else 0.0
@@ -336,10 +505,13 @@ class CoinTossEnv(gym.Env):
 
     * Termination: the energy is below 1 (event `"fixed"`); the outcome can no
       longer change. A passive episode of n events takes n + 1 steps: the last
-      step reports `"fixed"` with the state unchanged.
-    * Truncation: `max_events` events were used with E still >= 1, or one event
-      search ran out of iterations (event `"budget"`); `info["outcome"]` is then
-      `"truncated"`.
+      step reports `"fixed"` with the state unchanged. With a scene, its stop
+      rule (`rules.stop`, `kernel.is_fixed`) decides instead: `"energy"` is the
+      paper's E < 1, `"first-impact"` (Keller) fixes the outcome after the first
+      contact event, `"rest"` once E <= E_rest + rest_tol.
+    * Truncation: `max_events` events were used with the outcome not yet fixed
+      (E still >= 1), or one event search ran out of iterations (event
+      `"budget"`); `info["outcome"]` is then `"truncated"`.
 
     `info` holds `outcome` (`None` until fixed, then `"heads"`, `"tails"`,
     `"edge"` or `"truncated"`), `event` (label of the last event: `"launch"`,
@@ -365,9 +537,45 @@ class CoinTossEnv(gym.Env):
     | `theta_bounds` | (0, pi)    | launch control: bounds of theta_drop |
     | `omega_bounds` | None       | launch control: bounds of omega_drop; None keeps it out of the action |
     | `v_bounds`     | None       | launch control: bounds of v_drop; None keeps it out of the action |
+    | `scene`        | None       | a preset name, a TOML path, a dict or a `coin_env.scenes.Scene`: supplies beta, gamma (or gamma(v)), k, z_drop, the theta_drop distribution, v_drop, omega_drop, max_events, the numerics and the effects (stop rule, restitution law, impact friction mu, cusp rule) |
 
     The registered defaults (`gym.make("CoinToss-v0")`) are beta = 0.04, gamma = 0.4,
-    k = 0.5, z_drop = 1e4. Invalid arguments raise `ValueError` naming the parameter.
+    k = 0.5, z_drop = 1e4. Invalid arguments raise `ValueError` naming the parameter
+    (an unknown scene raises `ValueError` naming it).
+
+    With a `scene`, `beta`, `gamma`, `k`, `z_drop`, `theta_drop`, `v_drop`,
+    `omega_drop` and `max_events` default to the scene's fields; any of them given
+    explicitly overrides its field (an explicit `gamma` replaces a power law by the
+    constant gamma; `theta_drop=(0, pi)` forces the uniform drop over the scene's
+    distribution, since None means "the scene's"). The signature's None stands for
+    "not given": without a scene the defaults of the table apply, so behaviour is
+    unchanged (`CoinToss-v0` registers no kwargs, so `gym.make` passes only what you
+    give). A uniform, fixed or range scene distribution is drawn exactly as
+    the matching `theta_drop`; a von Mises one with `scene.draw_theta(1, np_random)`.
+    `env.scene` is the loaded `Scene` (or None).
+
+    ## Registered Configurations
+
+    One id, `CoinToss-v0`; the scene presets of `coin_env.scenes.PRESETS`
+    (`coin_env.scenes.list_presets()` gives their citations) configure it:
+
+    - `gym.make("CoinToss-v0", scene="paper-fig3")`
+    - `gym.make("CoinToss-v0", scene="nickel")`
+    - `gym.make("CoinToss-v0", scene="pound")`
+    - `gym.make("CoinToss-v0", scene="nut-AB")`
+    - `gym.make("CoinToss-v0", scene="nut-AB-15cm")`
+    - `gym.make("CoinToss-v0", scene="nut-DE")`
+    - `gym.make("CoinToss-v0", scene="nut-DE-15cm")`
+    - `gym.make("CoinToss-v0", scene="nut-GH")`
+    - `gym.make("CoinToss-v0", scene="nut-GH-15cm")`
+    - `gym.make("CoinToss-v0", scene="nut-JKL")`
+    - `gym.make("CoinToss-v0", scene="nut-JKL-15cm")`
+    - `gym.make("CoinToss-v0", scene="die")`
+    - `gym.make("CoinToss-v0", scene="keller")`
+    - `gym.make("CoinToss-v0", scene="vulovic-prange")`
+
+    `gym.make_vec("CoinToss-v0", num_envs=n, vectorization_mode="vector_entry_point",
+    scene=NAME)` gives the vector env of a preset.
 
     ## Vectorized environment
 
@@ -382,18 +590,22 @@ class CoinTossEnv(gym.Env):
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version; `scene` added (without it the env is unchanged).
     """
 
     metadata = {"render_modes": list(_RENDER_MODES), "render_fps": 30,
                 "autoreset_mode": AutoresetMode.SAME_STEP}
 
-    def __init__(self, beta: float = 0.04, gamma: float = 0.4, k: float = 0.5, z_drop: float = 1e4,
-                 theta_drop=None, v_drop: float = 0.0, omega_drop: float = 0.0, max_events: int = 20000,
+    def __init__(self, beta: float | None = None, gamma: float | None = None, k: float | None = None,
+                 z_drop: float | None = None, theta_drop=None, v_drop: float | None = None,
+                 omega_drop: float | None = None, max_events: int | None = None,
                  render_mode: str | None = None, control: str | None = None, target: str = "edge",
-                 theta_bounds=(0.0, math.pi), omega_bounds=None, v_bounds=None):
+                 theta_bounds=(0.0, math.pi), omega_bounds=None, v_bounds=None, scene=None):
         self._cfg = _make_config(beta, gamma, k, z_drop, theta_drop, v_drop, omega_drop, max_events,
-                                 render_mode, control, target, theta_bounds, omega_bounds, v_bounds)
+                                 render_mode, control, target, theta_bounds, omega_bounds, v_bounds,
+                                 scene)
+        self.scene = self._cfg.scene
+        self._fx = None                     # (kernel function, flags), resolved on first use
         self.render_mode = render_mode
         self.observation_space = self._cfg.observation_space()
         self.action_space = self._cfg.action_space()
@@ -414,10 +626,10 @@ class CoinTossEnv(gym.Env):
         super().reset(seed=seed)
         self._launch = _episode_launch(self._cfg, self.np_random, options)
         if self._cfg.control == "launch":
-            self._state, self._counters = new_state(Launch(**self._launch))
+            self._state, self._counters = _fresh_state(self._cfg, self._launch)
             obs, info = _pre_launch(self._launch, self._k2)
         else:
-            self._state, self._counters = new_state(Launch(**self._launch))
+            self._state, self._counters = _fresh_state(self._cfg, self._launch)
             obs, info = _state_obs_info(self._state, self._counters, "launch", None, self._launch,
                                         self._k2)
         self._info = info
@@ -431,7 +643,10 @@ class CoinTossEnv(gym.Env):
         if self._cfg.control == "launch":
             return self._step_launch(action)
         state, counters = self._state, self._counters
-        event = kernel.next_event(state, counters, self._params)
+        if self._fx is None:
+            self._fx = _kernel_fn(self._cfg, "next_event")
+        next_event, flags = self._fx
+        event = next_event(state, counters, self._params, *flags)
         outcome = None
         reward = 0.0
         terminated = event == FIXED
@@ -440,9 +655,10 @@ class CoinTossEnv(gym.Env):
             code = kernel.outcome(state[S_THETA], self._beta)
             outcome = _OUTCOME_LABELS[code]
             reward = 1.0 if code == self._target else 0.0
-        elif event == BUDGET or (counters[C_EVENTS] >= self._max_events
-                                 and _energy(state, self._k2) >= 1.0):
-            # the same rule as kernel.toss: out of events with E >= 1, or one search out of iterations
+        elif event == BUDGET or _out_of_events(self._cfg, state, counters, self._params, self._k2,
+                                               self._max_events):
+            # the same rule as kernel.toss: out of events with the outcome not fixed (E >= 1 for
+            # the paper's stop rule), or one search out of iterations
             truncated = True
             outcome = "truncated"
         obs, info = _state_obs_info(state, counters, _EVENT_LABELS[event], outcome, self._launch,
@@ -466,8 +682,11 @@ class CoinTossEnv(gym.Env):
         if self._cfg.v_bounds is not None:
             launch["v_drop"] = float(a[i])
         self._launch = launch
-        self._state, self._counters = new_state(Launch(**launch))
-        code, _ = kernel.toss(self._state, self._counters, self._params, self._max_events, _NO_LOG)
+        self._state, self._counters = _fresh_state(self._cfg, launch)
+        if self._fx is None:
+            self._fx = _kernel_fn(self._cfg, "toss")
+        toss, flags = self._fx
+        code, _ = toss(self._state, self._counters, self._params, self._max_events, _NO_LOG, *flags)
         truncated = code == TRUNCATED
         reward = 1.0 if code == self._target else 0.0
         obs, info = _state_obs_info(self._state, self._counters, "budget" if truncated else "fixed",
@@ -507,6 +726,7 @@ class CoinTossEnv(gym.Env):
     def __getstate__(self):
         d = self.__dict__.copy()
         d["_viewer"] = None                 # a window does not pickle; a new one opens on render
+        d["_fx"] = None                     # a compiled entry point does not pickle; re-resolved
         return d
 
 
@@ -535,20 +755,27 @@ class CoinTossVectorEnv(VectorEnv):
     such a sub-env are its reset infos. ``reset(seed=s)`` seeds sub-env i with
     s + i, as ``SyncVectorEnv`` does, so results equal those of single envs.
     ``reset(options=...)`` applies the options to every sub-env's next episode.
+    ``scene`` works as for ``CoinTossEnv``: the kernel calls are specialised on its flags
+    (``toss_batch_fx`` for the launch step, ``next_event`` per state otherwise).
     """
 
     metadata = {"render_modes": list(_RENDER_MODES), "render_fps": 30,
                 "autoreset_mode": AutoresetMode.SAME_STEP}
 
-    def __init__(self, num_envs: int, beta: float = 0.04, gamma: float = 0.4, k: float = 0.5,
-                 z_drop: float = 1e4, theta_drop=None, v_drop: float = 0.0, omega_drop: float = 0.0,
-                 max_events: int = 20000, render_mode: str | None = None, control: str | None = None,
-                 target: str = "edge", theta_bounds=(0.0, math.pi), omega_bounds=None, v_bounds=None):
+    def __init__(self, num_envs: int, beta: float | None = None, gamma: float | None = None,
+                 k: float | None = None, z_drop: float | None = None, theta_drop=None,
+                 v_drop: float | None = None, omega_drop: float | None = None,
+                 max_events: int | None = None, render_mode: str | None = None,
+                 control: str | None = None, target: str = "edge", theta_bounds=(0.0, math.pi),
+                 omega_bounds=None, v_bounds=None, scene=None):
         if isinstance(num_envs, bool) or int(num_envs) != num_envs or int(num_envs) < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
         self._cfg = _make_config(beta, gamma, k, z_drop, theta_drop, v_drop, omega_drop, max_events,
-                                 render_mode, control, target, theta_bounds, omega_bounds, v_bounds)
+                                 render_mode, control, target, theta_bounds, omega_bounds, v_bounds,
+                                 scene)
+        self.scene = self._cfg.scene
+        self._fx = None
         self.render_mode = render_mode
         self.autoreset_mode = AutoresetMode.SAME_STEP
         self.single_observation_space = self._cfg.observation_space()
@@ -571,7 +798,7 @@ class CoinTossVectorEnv(VectorEnv):
     # -- helpers --
     def _reset_one(self, i: int, options=None):
         self._launches[i] = launch = _episode_launch(self._cfg, self._rngs[i], options)
-        state, counters = new_state(Launch(**launch))
+        state, counters = _fresh_state(self._cfg, launch)
         self._states[i] = state
         self._counters[i] = counters
         if self._cfg.control == "launch":
@@ -587,7 +814,7 @@ class CoinTossVectorEnv(VectorEnv):
         for i, s in enumerate(seeds):
             if s is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(s)
-        self._states = np.empty((self.num_envs, N_STATE))
+        self._states = np.empty((self.num_envs, self._cfg.n_state))
         self._counters = np.zeros((self.num_envs, N_COUNTERS), np.int64)
         self._launches = [None] * self.num_envs
         self._infos = [None] * self.num_envs
@@ -612,17 +839,20 @@ class CoinTossVectorEnv(VectorEnv):
         truncations = np.zeros(n, dtype=np.bool_)
         infos = {}
         params, k2, beta = self._params, self._k2, self._beta
+        if self._fx is None:
+            self._fx = _kernel_fn(self._cfg, "next_event")
+        next_event, flags = self._fx
         for i in range(n):
             state, counters = self._states[i], self._counters[i]
-            event = kernel.next_event(state, counters, params)
+            event = next_event(state, counters, params, *flags)
             outcome = None
             if event == FIXED:
                 code = kernel.outcome(state[S_THETA], beta)
                 outcome = _OUTCOME_LABELS[code]
                 rewards[i] = 1.0 if code == self._target else 0.0
                 terminations[i] = True
-            elif event == BUDGET or (counters[C_EVENTS] >= self._max_events
-                                     and _energy(state, k2) >= 1.0):
+            elif event == BUDGET or _out_of_events(self._cfg, state, counters, params, k2,
+                                                   self._max_events):
                 outcome = "truncated"
                 truncations[i] = True
             obs[i], info = _state_obs_info(state, counters, _EVENT_LABELS[event], outcome,
@@ -652,7 +882,10 @@ class CoinTossVectorEnv(VectorEnv):
             i += 1
         if self._cfg.v_bounds is not None:
             v = np.ascontiguousarray(a[:, i])
-        codes, counts, final = kernel.toss_batch(z, v, theta, om, self._params, self._max_events)
+        if self._fx is None:
+            self._fx = _kernel_fn(self._cfg, "toss_batch")
+        toss_batch, flags = self._fx
+        codes, counts, final = toss_batch(z, v, theta, om, self._params, self._max_events, *flags)
         # final columns t, Z, V, theta (unwrapped), omega sit at the state indices S_Z, S_V, S_OMEGA
         cols = final.T
         e = _energy(cols, self._k2)
@@ -748,4 +981,5 @@ class CoinTossVectorEnv(VectorEnv):
     def __getstate__(self):
         d = self.__dict__.copy()
         d["_viewer"] = None
+        d["_fx"] = None
         return d

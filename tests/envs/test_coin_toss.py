@@ -45,7 +45,10 @@ def _run_episode(env, seed=None, options=None, action=0):
 def test_registered_ids():
     assert ENV_IDS == ["CoinToss-v0"]
     spec = gym.spec("CoinToss-v0")
-    assert spec.kwargs == {"beta": 0.04, "gamma": 0.4, "k": 0.5, "z_drop": 10000.0}
+    assert spec.kwargs == {}              # the constructor's defaults apply (a nickel)
+    env = gym.make("CoinToss-v0").unwrapped
+    cfg = env._cfg
+    assert (cfg.coin.beta, cfg.coin.gamma, cfg.coin.k, cfg.z_drop) == (0.04, 0.4, 0.5, 1e4)
     assert isinstance(spec.entry_point, str) and isinstance(spec.vector_entry_point, str)
 
 
