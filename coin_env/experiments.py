@@ -18,19 +18,20 @@ point an integer child seed, ``child_seeds(seed, n)`` (from
 from __future__ import annotations
 
 import math
-from collections.abc import MutableMapping, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, is_dataclass
 
 import numpy as np
 
 from .physics import Coin, Numerics, Outcome, run_batch
+from .sampling import (BATCH, BATCH_SIZES, TossCounter, edge_sampler,  # noqa: F401 (re-exported)
+                       estimate, paper_scene, scene_sampler)
 
 #: drop height used for the reproduction (half-diagonals); see ``pe_vs_zdrop`` and the report.
 Z_DROP = 1e4
 #: radius of gyration used throughout the paper (Sec. IV).
 K = 0.5
 #: tosses per ``run_batch`` call; equals the batch size of ``coin-toss estimate``.
-BATCH = 1 << 18
 #: coefficient of restitution that fits the nuts (Sec. IV, Fig. 5) and the rebound measurement.
 GAMMA_PAPER = 0.4
 GAMMA_REBOUND = 0.76
@@ -164,106 +165,16 @@ def estimate_command(beta: float, gamma: float, z_drop: float, tosses: int, seed
     return cmd
 
 
-class TossCounter:
-    """Running totals of tosses, edges and truncated tosses seen by an ``edge_sampler``."""
+def _delta_progress(update):
+    """Adapt a ``progress(n_new)`` callable to the ``stats`` convention (tosses so far, ...)."""
+    if update is None:
+        return None
+    done = [0]
 
-    def __init__(self):
-        self.tosses = 0
-        self.edges = 0
-        self.truncated = 0
-
-    def add(self, tosses: int, edges: int, truncated: int) -> None:
-        self.tosses += int(tosses)
-        self.edges += int(edges)
-        self.truncated += int(truncated)
-
-    def to_dict(self) -> dict:
-        return {"tosses": self.tosses, "edges": self.edges, "truncated": self.truncated}
-
-    def __repr__(self):
-        return f"TossCounter({self.to_dict()})"
-
-
-def _count(counter, tosses, edges, truncated):
-    if counter is None:
-        return
-    if isinstance(counter, TossCounter):
-        counter.add(tosses, edges, truncated)
-    elif isinstance(counter, MutableMapping):
-        for key, value in (("tosses", tosses), ("edges", edges), ("truncated", truncated)):
-            counter[key] = counter.get(key, 0) + int(value)
-    else:
-        raise TypeError(f"counter must be a TossCounter or a mutable mapping, got {type(counter)!r}")
-
-
-def paper_scene(coin: Coin, z_drop: float, numerics: Numerics = Numerics()):
-    """The paper's toss as a ``Scene``: theta_d ~ U[0, pi), V_d = omega_d = 0, no extra effects."""
-    from .scenes import Body, Floor, Rules, Scene
-    from .scenes import Launch as SceneLaunch
-    return Scene(Body(beta=coin.beta, k=coin.k), Floor(gamma=coin.gamma), SceneLaunch(z_drop=z_drop),
-                 Rules(contact_tol=numerics.contact_tol, slide_tol=numerics.slide_tol,
-                       max_events=numerics.max_events, max_iter=numerics.max_iter))
-
-
-def scene_sampler(scene, counter=None):
-    """A sampler ``sampler(n, rng) -> (n,) bool`` of edge landings of a scene, for ``stats``.
-
-    Each call draws theta_d from the scene's distribution with ``rng`` and runs the
-    kernel specialised on the scene's effects (``run_batch_fx``), in chunks of ``BATCH``.
-    Truncated tosses count as non-edge; they are added to ``counter`` (a
-    ``TossCounter`` or a dict), with the tosses and edges.
-    """
-    from .physics.simulate import run_batch_fx
-    coin, numerics, flags = scene.coin(), scene.numerics(), scene.flags()
-    z_drop, v_drop, omega_drop = scene.z_drop, scene.launch.v_drop, scene.launch.omega_drop
-
-    def sampler(n, rng):
-        n = int(n)
-        out = np.empty(n, dtype=bool)
-        for start in range(0, n, BATCH):
-            m = min(BATCH, n - start)
-            theta = scene.draw_theta(m, rng)
-            res = run_batch_fx(coin, theta, z_drop, v_drop, omega_drop, numerics, check=False, **flags)
-            out[start:start + m] = res.edge
-            _count(counter, m, np.count_nonzero(res.edge), np.count_nonzero(res.truncated))
-        return out
-
-    return sampler
-
-
-def edge_sampler(coin: Coin, z_drop: float, numerics: Numerics = Numerics(), counter=None):
-    """``scene_sampler`` of the paper's toss (``paper_scene``): theta_d ~ U[0, pi), V_d = omega_d = 0.
-
-    Raises
-    ------
-    ValueError
-        If ``z_drop <= 1`` (a corner could start at or below the floor).
-    """
-    z_drop = float(z_drop)
-    if not z_drop > 1.0:
-        raise ValueError(f"z_drop must be > 1 for uniformly random theta_d, got {z_drop!r}")
-    return scene_sampler(paper_scene(coin, z_drop, numerics), counter)
-
-
-def _simulate(coin: Coin, z_drop: float, tosses: int, seed: int, numerics: Numerics, progress=None):
-    """Edges and truncated counts with the ``coin-toss estimate`` seeding scheme."""
-    if not float(z_drop) > 1.0:
-        raise ValueError(f"z_drop must be > 1 for uniformly random theta_d, got {z_drop!r}")
-    tosses = int(tosses)
-    if tosses < 1:
-        raise ValueError(f"tosses must be an integer >= 1, got {tosses!r}")
-    n_batches = (tosses + BATCH - 1) // BATCH
-    edges = truncated = done = 0
-    for child in np.random.SeedSequence(seed).spawn(n_batches):
-        m = min(BATCH, tosses - done)
-        theta = np.random.default_rng(child).uniform(0.0, math.pi, m)
-        res = run_batch(coin, theta, float(z_drop), numerics=numerics, check=False)
-        edges += int(np.count_nonzero(res.edge))
-        truncated += int(np.count_nonzero(res.truncated))
-        done += m
-        if progress is not None:
-            progress(m)
-    return edges, truncated
+    def progress(tosses, *_):
+        update(int(tosses) - done[0])
+        done[0] = int(tosses)
+    return progress
 
 
 @dataclass(frozen=True)
@@ -299,66 +210,46 @@ class PointEstimate:
         return d
 
 
+def _point(est, counter, coin, z_drop, seed, command, method=None) -> "PointEstimate":
+    lo, hi = (float(x) for x in est.ci)
+    return PointEstimate(coin.beta, coin.gamma, coin.k, float(z_drop), int(est.tosses), int(est.edges),
+                         counter.truncated, float(est.p_edge), lo, hi, float(est.confidence), int(seed),
+                         method=method or "fixed-n, Clopper-Pearson", command=command)
+
+
 def pe_point(beta: float, gamma: float, z_drop: float, tosses: int, seed: int, k: float = K,
              numerics: Numerics = Numerics(), confidence: float = 0.95, progress=None) -> PointEstimate:
     """Plain Monte Carlo P_e with theta_d ~ U[0, pi) and a Clopper-Pearson interval.
 
-    Same draws as ``coin-toss estimate --beta B --gamma G --z-drop Z --tosses N --seed S``.
-
-    Parameters
-    ----------
-    beta, gamma, k : coin parameters (``Coin``).
-    z_drop : drop height Z_d (> 1).
-    tosses : number of tosses (>= 1).
-    seed : integer seed.
-    progress : optional callable taking the number of tosses just done.
-
-    Returns
-    -------
-    PointEstimate
-        Truncated tosses are counted as non-edge and reported in ``truncated``.
+    Same draws as ``coin-toss estimate --beta B --gamma G --z-drop Z --tosses N --seed S``
+    (``sampling.estimate`` with method "plain"). ``progress`` takes the number of tosses
+    just done. Truncated tosses count as non-edge and are reported in ``truncated``.
     """
     coin = Coin(beta, gamma, k)
-    edges, truncated = _simulate(coin, z_drop, tosses, seed, numerics, progress)
-    lo, hi = clopper_pearson(edges, int(tosses), confidence)
-    return PointEstimate(coin.beta, coin.gamma, coin.k, float(z_drop), int(tosses), edges, truncated,
-                         edges / int(tosses), lo, hi, confidence, int(seed),
-                         command=estimate_command(coin.beta, coin.gamma, z_drop, tosses, seed, coin.k))
+    if not float(z_drop) > 1.0:
+        raise ValueError(f"z_drop must be > 1 for uniformly random theta_d, got {z_drop!r}")
+    est, counter = estimate(paper_scene(coin, float(z_drop), numerics), "plain", seed=seed,
+                            tosses=int(tosses), confidence=confidence, progress=_delta_progress(progress))
+    return _point(est, counter, coin, z_drop, seed,
+                  estimate_command(coin.beta, coin.gamma, z_drop, tosses, seed, coin.k))
 
 
 def pe_sequential(beta: float, gamma: float, z_drop: float, *, seed: int, rel_precision: float = 0.1,
-                  confidence: float = 0.95, max_tosses: int = 4_000_000, batch_size: int = 1 << 18,
+                  confidence: float = 0.95, max_tosses: int = 4_000_000, batch_size: int = BATCH,
                   k: float = K, numerics: Numerics = Numerics(), progress=None) -> PointEstimate:
-    """P_e by ``stats.sequential.confidence_sequence`` (anytime-valid interval).
-
-    Stops when the interval's relative precision reaches ``rel_precision`` or
-    after ``max_tosses``. If ``stats.sequential`` is not importable, falls back
-    to ``pe_point`` with ``max_tosses`` tosses (``method`` says which was used).
-    """
+    """P_e by the anytime-valid confidence sequence (``stats.confidence_sequence``), stopped at
+    ``rel_precision`` or ``max_tosses``; the same run as ``coin-toss estimate --method sequential``."""
     coin = Coin(beta, gamma, k)
-    try:
-        from stats.sequential import confidence_sequence
-    except ImportError:
-        est = pe_point(beta, gamma, z_drop, max_tosses, seed, k, numerics, confidence, progress)
-        return PointEstimate(**{**asdict(est), "method": "fixed-n, Clopper-Pearson "
-                                                        "(stats.sequential unavailable)"})
-    counter = TossCounter()
-    sampler = edge_sampler(coin, z_drop, numerics, counter)
-    est = confidence_sequence(sampler, seed=seed, rel_precision=rel_precision, confidence=confidence,
-                              max_tosses=max_tosses, batch_size=batch_size, progress=progress)
-    lo, hi = (float(x) for x in est.ci)
-    method = getattr(est, "method", "confidence sequence")
-    stopped = getattr(est, "stopped", None)
-    if stopped:
-        method = f"{method}, stopped on {stopped}"
-    command = ("python -c 'from coin_env.experiments import pe_sequential; print(pe_sequential("
-               f"{_fmt(coin.beta)}, {_fmt(coin.gamma)}, {_fmt(z_drop)}, seed={int(seed)}, "
-               f"rel_precision={_fmt(rel_precision)}, confidence={_fmt(confidence)}, "
-               f"max_tosses={int(max_tosses)}, batch_size={int(batch_size)}"
-               + (f", k={_fmt(coin.k)}" if coin.k != K else "") + "))'")
-    return PointEstimate(coin.beta, coin.gamma, coin.k, float(z_drop), int(est.tosses), int(est.edges),
-                         counter.truncated, float(est.p_edge), lo, hi, float(est.confidence), int(seed),
-                         method=f"sequential: {method}", command=command)
+    est, counter = estimate(paper_scene(coin, float(z_drop), numerics), "sequential", seed=seed,
+                            rel_precision=rel_precision, confidence=confidence, max_tosses=max_tosses,
+                            batch_size=batch_size, progress=_delta_progress(progress))
+    command = (f"coin-toss estimate --method sequential --beta {_fmt(coin.beta)} --gamma {_fmt(coin.gamma)} "
+               f"--z-drop {_fmt(z_drop)} --rel-precision {_fmt(rel_precision)} "
+               f"--confidence {_fmt(confidence)} --max-tosses {int(max_tosses)} --seed {int(seed)}"
+               + (f" --k {_fmt(coin.k)}" if coin.k != K else "")
+               + (f" --batch-size {int(batch_size)}" if batch_size != BATCH_SIZES["sequential"] else ""))
+    return _point(est, counter, coin, z_drop, seed, command,
+                  f"sequential: beta-binomial confidence sequence, stopped on {est.stopped}")
 
 
 # --- Fig. 5 -------------------------------------------------------------------------------
@@ -683,44 +574,12 @@ def _loglik(p_model, edges, tosses):
     return (edges * np.log(p) + (tosses - edges) * np.log1p(-p)).sum(axis=-1)
 
 
-def _profile_fallback(gamma_grid, p_model, edges, tosses):
-    """ML gamma from a smoothed model: per nut, logit P_e fitted quadratically in gamma,
-    then a fine-grid binomial likelihood; 95% interval where 2 dlogL <= 3.84."""
-    g = np.asarray(gamma_grid, float)
-    deg = min(2, g.size - 1)
-    fine = np.linspace(g.min(), g.max(), 2001)
-    pf = np.empty((fine.size, p_model.shape[1]))
-    for j in range(p_model.shape[1]):
-        pj = np.clip(p_model[:, j], 1e-9, 1 - 1e-9)
-        coef = np.polyfit(g, np.log(pj / (1 - pj)), deg)
-        pf[:, j] = 1.0 / (1.0 + np.exp(-np.polyval(coef, fine)))
-    ll = _loglik(pf, edges, tosses)
-    i = int(np.argmax(ll))
-    inside = fine[2.0 * (ll[i] - ll) <= 3.841]
-    return float(fine[i]), float(inside.min()), float(inside.max())
-
-
-def _fit_fields(fit) -> tuple[float, float, float, dict]:
-    if hasattr(fit, "to_dict"):
-        d = fit.to_dict()
-    elif is_dataclass(fit):
-        d = asdict(fit)
-    else:
-        d = dict(vars(fit))
-    d = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in d.items()}
-    ml = next(d[k] for k in ("gamma_ml", "gamma", "mle", "gamma_hat") if k in d)
-    ci = next((d[k] for k in ("interval", "ci", "gamma_ci", "profile_interval") if k in d), None)
-    if ci is None:
-        ci = (d.get("gamma_lo", d.get("lo", math.nan)), d.get("gamma_hi", d.get("hi", math.nan)))
-    return float(ml), float(ci[0]), float(ci[1]), d
-
-
 def gamma_fit(gamma_grid, z_drop: float, tosses: int, seed: int, nuts: Sequence[Nut] = TABLE_I,
               k: float = K, numerics: Numerics = Numerics(), progress=None) -> GammaFitResult:
     """Simulate P_e(beta_i; gamma) for the nuts over ``gamma_grid`` and fit gamma by maximum likelihood.
 
-    Uses ``stats.logistic.gamma_likelihood`` when importable; otherwise a
-    smoothed profile likelihood (``method`` says which). Grid point (i, j)
+    The fit is ``stats.gamma_likelihood`` (profile likelihood with the simulated logit
+    P_e smoothed by a polynomial in gamma). Grid point (i, j)
     (gamma i, nut j) uses seed ``child_seeds(seed, n)[i*n_nuts + j]``.
     """
     nuts = tuple(nuts)
@@ -730,17 +589,53 @@ def gamma_fit(gamma_grid, z_drop: float, tosses: int, seed: int, nuts: Sequence[
     grid = np.asarray(gamma_grid, float).reshape(-1)
     _, _, seeds, sim_edges, _, p_model, _, _ = _grid(betas, grid, z_drop, tosses, seed, k, numerics, progress)
     ll = _loglik(p_model, edges, n_obs)
-    try:
-        from stats.logistic import gamma_likelihood
-    except ImportError:
-        gamma_likelihood = None
-    if gamma_likelihood is not None:
-        fit = gamma_likelihood(grid, p_model, edges, n_obs)
-        ml, lo, hi, d = _fit_fields(fit)
-        method = "stats.logistic.gamma_likelihood"
-    else:
-        ml, lo, hi = _profile_fallback(grid, p_model, edges, n_obs)
-        d = {"gamma_ml": ml, "interval": [lo, hi]}
-        method = "smoothed profile likelihood (stats.logistic unavailable)"
+    from stats.logistic import gamma_likelihood
+    # logit P_e smoothed by a polynomial in gamma (cubic, or lower on a short grid)
+    fit = gamma_likelihood(grid, p_model, edges, n_obs, degree=min(3, grid.size - 1))
+    ml, (lo, hi) = float(fit.gamma_hat), (float(x) for x in fit.ci)
+    d = {"gamma_hat": ml, "ci": [lo, hi], "ci_open": list(fit.ci_open),
+         "loglik_smooth": fit.loglik.tolist(), "confidence": fit.confidence}
+    method = "stats.gamma_likelihood (profile likelihood, logit P_e smoothed in gamma)"
     return GammaFitResult(grid, betas, edges, n_obs, float(z_drop), int(tosses), int(seed), seeds, sim_edges,
                           p_model, ll, ml, lo, hi, method, d)
+
+
+# --- logistic extrapolation of P_e(beta) ------------------------------------------------
+
+#: thick coins whose P_e is cheap to simulate precisely; the fit extrapolates from them
+THICK_BETAS = (0.1, 0.14, 0.19, 0.23, 0.3, 0.354, 0.43)
+
+
+@dataclass(frozen=True)
+class GlmExtrapolation:
+    """Binomial GLM fits of simulated edge counts against beta (one gamma), and their
+    predictions at ``targets`` (the nickel 0.04 and the pound 0.14 by default)."""
+
+    grid: PeGrid
+    fits: list            # stats.GlmFit, sorted by AIC
+    targets: tuple
+    rows: list            # per target: stats.extrapolate rows (model, aic, deviance, converged, p, lo, hi)
+
+    def best(self, target: float) -> dict:
+        """The lowest-AIC converged model's prediction at ``target``."""
+        rows = self.rows[self.targets.index(target)]
+        return next((r for r in rows if r["converged"]), rows[0])
+
+    def to_dict(self) -> dict:
+        return {"grid": self.grid.to_dict(), "targets": list(self.targets), "rows": self.rows,
+                "fits": [{"model": f.name, "params": f.params.tolist(), "bse": f.bse.tolist(),
+                          "aic": f.aic, "deviance": f.deviance, "df_resid": f.df_resid,
+                          "converged": f.converged, "warnings": list(f.warnings)} for f in self.fits]}
+
+
+def glm_extrapolation(betas=THICK_BETAS, gamma: float = GAMMA_PAPER, z_drop: float = Z_DROP,
+                      tosses: int = 200_000, seed: int = 0, targets=(0.04, 0.14), k: float = K,
+                      numerics: Numerics = Numerics(), progress=None) -> GlmExtrapolation:
+    """Simulate P_e on ``betas`` (``pe_grid``), fit every (covariate, link) binomial GLM
+    (``stats.fit_all``: beta or log beta, logit or cloglog) and predict at ``targets``."""
+    from stats import logistic
+    grid = pe_grid(betas, [gamma], z_drop, tosses, seed, progress=progress, k=k, numerics=numerics)
+    n = np.full(grid.betas.shape, grid.tosses)
+    fits = logistic.fit_all(grid.betas, grid.edges[0], n)
+    targets = tuple(float(t) for t in targets)
+    return GlmExtrapolation(grid, fits, targets, [logistic.extrapolate(fits, t) for t in targets])

@@ -239,3 +239,31 @@ def plot_pe_vs_zdrop(data, z_used: float, marks: dict | None = None) -> Figure:
                  "95% CI", fontsize=10)
     ax.legend(fontsize=7)
     return fig
+
+
+def plot_glm(ext, measured: dict | None = None) -> Figure:
+    """P_e(beta) of ``experiments.glm_extrapolation``: the simulated points with their CIs,
+    every fitted GLM with its 95 % band down to the smallest target, and ``measured``
+    ({label: (beta, p, lo, hi)}) direct estimates for comparison."""
+    fig = Figure(figsize=(8, 5.5))
+    ax = fig.add_subplot()
+    g = ext.grid
+    b = np.linspace(min(min(ext.targets), g.betas.min()) * 0.9, g.betas.max() * 1.05, 200)
+    for i, f in enumerate(ext.fits):
+        p, lo, hi = f.predict(b)
+        colour = _GAMMA_COLOURS[i % len(_GAMMA_COLOURS)]
+        ax.plot(b, p, color=colour, label=f"{f.name}  AIC {f.aic:.1f}")
+        ax.fill_between(b, lo, hi, color=colour, alpha=0.12)
+    yerr = np.vstack([g.p[0] - g.ci_lo[0], g.ci_hi[0] - g.p[0]])
+    ax.errorbar(g.betas, g.p[0], yerr=yerr, fmt="ko", ms=4, label=f"simulated, {g.tosses:,} tosses each")
+    for label, (beta, p, lo, hi) in (measured or {}).items():
+        ax.errorbar([beta], [p], yerr=[[p - lo], [hi - p]], fmt="s", ms=6, capsize=3, label=label)
+    for t in ext.targets:
+        ax.axvline(t, color="grey", ls=":", lw=0.8)
+    ax.set_yscale("log")
+    ax.set_xlabel(r"tip-over angle $\beta$ (rad)")
+    ax.set_ylabel(r"$P_e$")
+    ax.set_title(rf"Binomial GLM fits of $P_e(\beta)$, $\gamma$ = {g.gammas[0]:g}, $Z_d$ = {g.z_drop:g}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig

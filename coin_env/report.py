@@ -151,7 +151,7 @@ def reproduce(out_dir, *, quick: bool = True, seed: int = 0, progress: bool = Fa
                       numerics=numerics, progress=update)
         nickel = timed("nickel", ex.pe_sequential, ex.NICKEL.beta, ex.GAMMA_PAPER, z_drop, seed=s_nickel,
                        rel_precision=b.nickel_rel_precision, max_tosses=b.nickel_max_tosses,
-                       batch_size=b.nickel_batch, numerics=numerics, progress=_seq_progress(update))
+                       batch_size=b.nickel_batch, numerics=numerics, progress=update)
         zdrop = timed("zdrop", ex.pe_vs_zdrop, b.zdrop_beta, b.zdrop_gammas, b.zdrop_list, b.zdrop_tosses,
                       s_zdrop, progress=update, numerics=numerics)
         bas = timed("basins", ex.basins, b.basin_beta, b.basin_gamma, b.basin_z, b.basin_n_theta,
@@ -186,17 +186,6 @@ def reproduce(out_dir, *, quick: bool = True, seed: int = 0, progress: bool = Fa
     files["results"] = "results.json"
     seconds["total"] = time.perf_counter() - t_all
     return rep
-
-
-def _seq_progress(update):
-    """Adapter for ``stats.sequential`` progress callbacks (argument conventions vary)."""
-    if update is None:
-        return None
-
-    def cb(*args, **kwargs):
-        if args and isinstance(args[0], (int, np.integer)):
-            update(int(args[0]))
-    return cb
 
 
 def _json_default(o):

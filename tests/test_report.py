@@ -153,20 +153,10 @@ def test_table1_comparison_simulates_when_no_models():
     assert all(r.model.gamma == 0.4 and r.model.tosses == 2000 for r in t.rows)
 
 
-def test_profile_fallback_recovers_known_gamma():
-    grid = np.linspace(0.2, 0.8, 7)
-    betas = np.array([0.43, 0.35, 0.23, 0.19])
-    p_model = 0.4 * betas[None, :] ** 2 * (1.5 - grid[:, None])      # smooth, decreasing in gamma
-    true = 0.4 * betas ** 2 * (1.5 - 0.5)
-    tosses = np.full(4, 10 ** 7)
-    edges = np.round(true * tosses)
-    ml, lo, hi = ex._profile_fallback(grid, p_model, edges, tosses)
-    assert ml == pytest.approx(0.5, abs=0.01) and lo < ml < hi
-
-
 def test_gamma_fit_shapes():
     g = ex.gamma_fit([0.3, 0.5], 100.0, 1000, seed=0)
     assert g.p_model.shape == (2, 4) and g.loglik.shape == (2,)
+    assert g.method.startswith("stats.gamma_likelihood")
     assert np.isfinite(g.gamma_ml)
     ests = g.model_estimates(0)
     assert [e.beta for e in ests] == [n.beta for n in ex.TABLE_I]
@@ -203,30 +193,13 @@ def test_figures_return_figures(fig3_toss):
     assert len(figs[0].axes[0].lines) >= 2
 
 
-def test_pe_sequential_adapts_a_stats_estimate(monkeypatch):
-    import sys
-    import types
-    from dataclasses import dataclass
+def test_pe_sequential_is_the_cli_sequential_estimate(capsys):
+    import json
 
-    @dataclass
-    class FakeEstimate:
-        p_edge: float
-        ci: tuple
-        confidence: float
-        tosses: int
-        edges: int
-        method: str = "sequential"
-        stopped: str = "max_tosses"
-
-    def confidence_sequence(sampler, *, seed, rel_precision, confidence, max_tosses, batch_size, progress=None):
-        hits = sampler(max_tosses, __import__("numpy").random.default_rng(seed))
-        k = int(hits.sum())
-        return FakeEstimate(k / max_tosses, (0.0, 1.0), confidence, max_tosses, k)
-
-    fake = types.ModuleType("stats.sequential")
-    fake.confidence_sequence = confidence_sequence
-    monkeypatch.setitem(sys.modules, "stats.sequential", fake)
-    e = ex.pe_sequential(0.4, 0.4, 100.0, seed=1, max_tosses=500, batch_size=100)
-    assert e.tosses == 500 and e.p == e.edges / 500 and (e.ci_lo, e.ci_hi) == (0.0, 1.0)
-    assert e.method == "sequential: sequential, stopped on max_tosses"
-    assert "pe_sequential(0.4, 0.4, 100, seed=1" in e.command
+    from coin_env.cli import main
+    e = ex.pe_sequential(0.4, 0.4, 100.0, seed=1, rel_precision=0.2, max_tosses=200_000,
+                         batch_size=4096)
+    assert e.ci_lo <= e.p <= e.ci_hi and e.method.startswith("sequential")
+    assert main(e.command.split()[1:] + ["--json", "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert (out["edges"], out["tosses"], out["ci"]) == (e.edges, e.tosses, [e.ci_lo, e.ci_hi])

@@ -1,0 +1,215 @@
+"""The coin as a sampler for ``stats``, and the estimate behind ``coin-toss estimate``.
+
+``stats`` knows nothing about coins: it takes a Bernoulli sampler
+``sampler(n, rng) -> (n,) bool`` or an indicator ``simulate(theta) -> bool``.
+This module builds those from a ``Scene`` (the paper's toss is ``paper_scene``)
+and runs the estimators. Every draw goes through the kernel specialised on the
+scene's effects (``run_batch_fx``; for the paper's scene that is ``run_batch``).
+
+Units: g = 1, half-diagonal = 1.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import MutableMapping
+
+import numpy as np
+
+from .physics import Coin, Numerics
+from .physics.simulate import run_batch_fx
+
+#: tosses per kernel call and per seeded batch (batch i draws from SeedSequence(seed).spawn(...)[i])
+BATCH = 1 << 18
+METHODS = ("plain", "sequential", "inverse", "importance")
+#: default draws per seeded batch: large where only the count matters, smaller where the
+#: rule looks more often (inverse sampling stops inside a batch and discards the rest)
+BATCH_SIZES = {"plain": BATCH, "sequential": BATCH, "inverse": 1 << 14, "importance": 1 << 16}
+
+
+class TossCounter:
+    """Running totals of tosses, edges and truncated tosses seen by a sampler."""
+
+    def __init__(self):
+        self.tosses = 0
+        self.edges = 0
+        self.truncated = 0
+
+    def add(self, tosses: int, edges: int, truncated: int) -> None:
+        self.tosses += int(tosses)
+        self.edges += int(edges)
+        self.truncated += int(truncated)
+
+    def to_dict(self) -> dict:
+        return {"tosses": self.tosses, "edges": self.edges, "truncated": self.truncated}
+
+    def __repr__(self):
+        return f"TossCounter({self.to_dict()})"
+
+
+def _count(counter, tosses, edges, truncated):
+    if counter is None:
+        return
+    if isinstance(counter, TossCounter):
+        counter.add(tosses, edges, truncated)
+    elif isinstance(counter, MutableMapping):
+        for key, value in (("tosses", tosses), ("edges", edges), ("truncated", truncated)):
+            counter[key] = counter.get(key, 0) + int(value)
+    else:
+        raise TypeError(f"counter must be a TossCounter or a mutable mapping, got {type(counter)!r}")
+
+
+def paper_scene(coin: Coin, z_drop: float, numerics: Numerics = Numerics()):
+    """The paper's toss as a ``Scene``: theta_d ~ U[0, pi), V_d = omega_d = 0, no extra effects."""
+    from .scenes import Body, Floor, Rules, Scene
+    from .scenes import Launch as SceneLaunch
+    return Scene(Body(beta=coin.beta, k=coin.k), Floor(gamma=coin.gamma), SceneLaunch(z_drop=z_drop),
+                 Rules(contact_tol=numerics.contact_tol, slide_tol=numerics.slide_tol,
+                       max_events=numerics.max_events, max_iter=numerics.max_iter))
+
+
+def _edges(scene, theta, counter):
+    """Edge landings (bool, like theta) of the scene's tosses from the drop angles ``theta``."""
+    la = scene.launch
+    res = run_batch_fx(scene.coin(), theta, scene.z_drop, la.v_drop, la.omega_drop, scene.numerics(),
+                       check=False, **scene.flags())
+    _count(counter, theta.shape[0], np.count_nonzero(res.edge), np.count_nonzero(res.truncated))
+    return res.edge
+
+
+def scene_sampler(scene, counter=None):
+    """A sampler ``sampler(n, rng) -> (n,) bool`` of a scene's edge landings, for ``stats``.
+
+    theta_d comes from the scene's distribution, drawn with ``rng`` in chunks of
+    ``BATCH``. Truncated tosses count as non-edge and are added to ``counter`` (a
+    ``TossCounter`` or a dict), with the tosses and edges.
+    """
+    def sampler(n, rng):
+        n = int(n)
+        out = np.empty(n, dtype=bool)
+        for start in range(0, n, BATCH):
+            m = min(BATCH, n - start)
+            out[start:start + m] = _edges(scene, scene.draw_theta(m, rng), counter)
+        return out
+
+    return sampler
+
+
+def edge_sampler(coin: Coin, z_drop: float, numerics: Numerics = Numerics(), counter=None):
+    """``scene_sampler`` of the paper's toss (``paper_scene``).
+
+    Raises
+    ------
+    ValueError
+        If ``z_drop <= 1`` (a corner could start at or below the floor).
+    """
+    z_drop = float(z_drop)
+    if not z_drop > 1.0:
+        raise ValueError(f"z_drop must be > 1 for uniformly random theta_d, got {z_drop!r}")
+    return scene_sampler(paper_scene(coin, z_drop, numerics), counter)
+
+
+def scene_indicator(scene, counter=None):
+    """``simulate(theta) -> bool``: edge landings of the scene dropped at the angles theta.
+
+    The importance sampler's target is theta_d ~ U[0, pi/2]: the mirror theta -> pi - theta
+    swaps heads and tails and keeps edges, so it has the P_e of U[0, pi) — which needs a
+    uniform scene with omega_d = 0 (checked by ``estimate``).
+    """
+    def simulate(theta):
+        theta = np.ascontiguousarray(theta, dtype=np.float64)
+        out = np.empty(theta.shape[0], dtype=bool)
+        for start in range(0, theta.shape[0], BATCH):
+            out[start:start + BATCH] = _edges(scene, theta[start:start + BATCH], counter)
+        return out
+
+    return simulate
+
+
+def estimate(scene, method: str = "plain", *, seed: int, tosses: int | None = None,
+             rel_precision: float = 0.05, confidence: float = 0.95, max_tosses: int = 10**9,
+             batch_size: int | None = None, progress=None, lam: float = 0.5, bins: int = 64,
+             pilot: int = 1 << 15, pilot_iterations: int = 3):
+    """P_e of a scene by one of ``METHODS``; returns ``(stats.Estimate, TossCounter)``.
+
+    plain
+        ``tosses`` draws, Clopper-Pearson interval (``stats.fixed_n``); the same draws
+        as ``coin-toss estimate --tosses N --seed S``.
+    sequential
+        the anytime-valid beta-binomial confidence sequence, stopped at
+        ``rel_precision`` (``stats.confidence_sequence``).
+    inverse
+        inverse binomial sampling to the r edges that give ``rel_precision``
+        (``stats.edges_for_precision``, ``stats.inverse_binomial``).
+    importance
+        a cross-entropy proposal over theta_d in [0, pi/2] fitted on a pilot
+        (seed ``[seed, 1]``), as a defensive mixture with weight ``lam`` on the
+        uniform, then sequential IS with the empirical-Bernstein CS (seed
+        ``[seed, 2]``). ``extra`` reports the pilot's cost, and
+        ``variance_reduction_per_second`` compares with plain sampling per
+        CPU-second, the pilot included (plain cost measured on ``pilot`` uniform
+        tosses, seed ``[seed, 3]``).
+
+    ``batch_size`` defaults to ``BATCH_SIZES[method]``. ``progress(tosses, edges, p_hat, ci)``
+    is called after each batch. Truncated tosses count as non-edge; the counter reports them.
+    """
+    from stats import sequential
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if batch_size is None:
+        batch_size = BATCH_SIZES[method]
+    counter = TossCounter()
+    if method == "plain":
+        if tosses is None:
+            raise ValueError("tosses is required for method 'plain'")
+        est = sequential.fixed_n(scene_sampler(scene, counter), seed=seed, tosses=tosses,
+                            confidence=confidence, method="beta", batch_size=batch_size,
+                            progress=progress)
+    elif method == "sequential":
+        est = sequential.confidence_sequence(scene_sampler(scene, counter), seed=seed,
+                                        rel_precision=rel_precision, confidence=confidence,
+                                        max_tosses=max_tosses, batch_size=batch_size, progress=progress)
+    elif method == "inverse":
+        r = sequential.edges_for_precision(rel_precision, confidence)
+        est = sequential.inverse_binomial(scene_sampler(scene, counter), seed=seed, edges=r,
+                                     confidence=confidence, max_tosses=max_tosses,
+                                     batch_size=batch_size, progress=progress)
+    else:
+        est = _importance(scene, counter, seed=seed, rel_precision=rel_precision,
+                          confidence=confidence, max_tosses=max_tosses, batch_size=batch_size,
+                          progress=progress, lam=lam, bins=bins, pilot=pilot,
+                          pilot_iterations=pilot_iterations)
+    return est, counter
+
+
+def _importance(scene, counter, *, seed, rel_precision, confidence, max_tosses, batch_size, progress,
+                lam, bins, pilot, pilot_iterations):
+    import dataclasses
+
+    from stats import importance
+    if scene.launch.theta.kind != "uniform" or scene.launch.omega_drop != 0.0:
+        raise ValueError("method 'importance' folds theta_d onto [0, pi/2] by the mirror symmetry; "
+                         "it needs a uniform theta_d and omega_drop = 0")
+    simulate = scene_indicator(scene, counter)
+    cpu0 = time.process_time()
+    proposal = importance.cross_entropy_fit(simulate, lo=0.0, hi=0.5 * math.pi, bins=bins, pilot=pilot,
+                                       iterations=pilot_iterations, lam=lam, seed=[seed, 1])
+    pilot_cpu = time.process_time() - cpu0
+    pilot_tosses = counter.tosses
+    cpu0 = time.process_time()
+    plain_rng = np.random.default_rng([seed, 3])
+    scene_indicator(scene)(plain_rng.uniform(0.0, 0.5 * math.pi, pilot))
+    plain_cpu_per_toss = (time.process_time() - cpu0) / pilot
+    est = importance.importance_sequential(simulate, proposal, seed=[seed, 2], rel_precision=rel_precision,
+                                      confidence=confidence, max_tosses=max_tosses,
+                                      batch_size=batch_size, progress=progress)
+    cpu_is = est.extra["cpu_seconds"] + pilot_cpu
+    per_second = None
+    if est.variance_reduction is not None:
+        # (variance x CPU-seconds per toss)_plain / (variance x CPU-seconds per toss)_IS, pilot included
+        per_second = est.variance_reduction * plain_cpu_per_toss * est.tosses / cpu_is
+    extra = dict(est.extra, pilot_tosses=pilot_tosses, pilot_cpu_seconds=pilot_cpu,
+                 plain_cpu_seconds_per_toss=plain_cpu_per_toss,
+                 variance_reduction_per_second=per_second, lam=lam, bins=bins)
+    return dataclasses.replace(est, extra=extra)

@@ -1,0 +1,561 @@
+"""Importance sampling of a rare indicator under a Uniform(lo, hi) target.
+
+The target density of x is ``p(x) = 1/(hi - lo)`` on [lo, hi]; a proposal
+``q`` is a :class:`DefensiveMixture` ``lam * Uniform(lo, hi) + (1 - lam) * g``
+with ``g`` a :class:`PiecewiseConstant` density, so the weights
+``w = p/q <= 1/lam`` are bounded (exactly by ``proposal.max_weight``).
+``simulate(x) -> bool array`` is deterministic in x.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.stats import norm
+
+from stats._checks import check_int, check_open_unit, check_positive
+from stats.batches import batch_rng, iter_batches
+from stats.result import Estimate
+
+Indicator = Callable[[np.ndarray], np.ndarray]
+
+
+class PiecewiseConstant:
+    """Piecewise-constant density on ``[edges[0], edges[-1]]``.
+
+    Parameters
+    ----------
+    edges : array_like, shape (m + 1,)
+        Strictly increasing bin edges.
+    probs : array_like, shape (m,)
+        Non-negative bin probabilities (normalised to sum 1).
+
+    Raises
+    ------
+    ValueError
+        On bad shapes, non-increasing edges or negative / all-zero probs.
+    """
+
+    def __init__(self, edges: np.ndarray, probs: np.ndarray):
+        edges = np.asarray(edges, dtype=float)
+        probs = np.asarray(probs, dtype=float)
+        if edges.ndim != 1 or edges.size < 2 or not np.all(np.isfinite(edges)):
+            raise ValueError("edges must be a finite 1-d array of length >= 2")
+        if not np.all(np.diff(edges) > 0):
+            raise ValueError("edges must be strictly increasing")
+        if probs.shape != (edges.size - 1,):
+            raise ValueError(f"probs must have shape ({edges.size - 1},), got {probs.shape}")
+        if np.any(probs < 0) or not np.all(np.isfinite(probs)) or probs.sum() <= 0:
+            raise ValueError("probs must be finite, >= 0 and not all zero")
+        self.edges = edges
+        self.probs = probs / probs.sum()
+        self.widths = np.diff(edges)
+        self.density = self.probs / self.widths
+        self._cdf = np.concatenate([[0.0], np.cumsum(self.probs)])
+        self._cdf[-1] = 1.0
+
+    @classmethod
+    def uniform(cls, lo: float, hi: float, bins: int = 1) -> PiecewiseConstant:
+        """Uniform density on [lo, hi] with ``bins`` equal bins."""
+        return cls(np.linspace(lo, hi, bins + 1), np.full(bins, 1.0 / bins))
+
+    def pdf(self, x: np.ndarray) -> np.ndarray:
+        """Density at x, shape like x; 0 outside the support."""
+        x = np.asarray(x, dtype=float)
+        j = np.searchsorted(self.edges, x, side="right") - 1
+        inside = (x >= self.edges[0]) & (x <= self.edges[-1])
+        j = np.clip(j, 0, self.probs.size - 1)
+        return np.where(inside, self.density[j], 0.0)
+
+    def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Draw n points, shape (n,): bin by inverse CDF, then uniform in the bin."""
+        u = rng.random(n)
+        j = np.searchsorted(self._cdf, u, side="right") - 1
+        j = np.clip(j, 0, self.probs.size - 1)
+        while True:  # skip zero-probability bins hit by u == cdf boundary
+            bad = self.probs[j] == 0
+            if not bad.any():
+                break
+            j[bad] += 1
+        return self.edges[j] + self.widths[j] * rng.random(n)
+
+
+@dataclass
+class DefensiveMixture:
+    """Defensive mixture ``lam * Uniform(lo, hi) + (1 - lam) * q``.
+
+    Parameters
+    ----------
+    lam : float
+        Weight of the uniform component, in (0, 1]; weights are <= 1/lam.
+    q : PiecewiseConstant
+        The fitted component, supported inside [lo, hi].
+    lo, hi : float
+        Support of the Uniform(lo, hi) target, lo < hi.
+    info : dict
+        Fit diagnostics (not compared).
+
+    Raises
+    ------
+    ValueError
+        If lam is not in (0, 1], lo >= hi or q leaves [lo, hi].
+    """
+
+    lam: float
+    q: PiecewiseConstant
+    lo: float
+    hi: float
+    info: dict = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        lam = float(self.lam)
+        if not 0.0 < lam <= 1.0:
+            raise ValueError(f"lam must be in (0, 1], got {self.lam!r}")
+        self.lam = lam
+        if not float(self.lo) < float(self.hi):
+            raise ValueError(f"lo must be < hi, got lo={self.lo!r}, hi={self.hi!r}")
+        self.lo, self.hi = float(self.lo), float(self.hi)
+        if self.q.edges[0] < self.lo or self.q.edges[-1] > self.hi:
+            raise ValueError("q must be supported inside [lo, hi]")
+
+    def pdf(self, x: np.ndarray) -> np.ndarray:
+        """Mixture density at x, shape like x; 0 outside [lo, hi]."""
+        x = np.asarray(x, dtype=float)
+        inside = (x >= self.lo) & (x <= self.hi)
+        return np.where(inside, self.lam / (self.hi - self.lo), 0.0) + (1 - self.lam) * self.q.pdf(x)
+
+    def weight(self, x: np.ndarray) -> np.ndarray:
+        """Importance weight p(x)/q_mix(x) of the Uniform(lo, hi) target, shape like x."""
+        return (1.0 / (self.hi - self.lo)) / self.pdf(x)
+
+    @property
+    def max_weight(self) -> float:
+        """Exact supremum of the weight over [lo, hi] (<= 1/lam)."""
+        qmin = 0.0
+        if self.q.edges[0] <= self.lo and self.q.edges[-1] >= self.hi:
+            qmin = float(self.q.density.min())
+        return 1.0 / (self.lam + (1 - self.lam) * (self.hi - self.lo) * qmin)
+
+    def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Draw n points, shape (n,), from the mixture."""
+        pick_uniform = rng.random(n) < self.lam
+        x_uniform = self.lo + (self.hi - self.lo) * rng.random(n)
+        x_q = self.q.sample(n, rng)
+        return np.where(pick_uniform, x_uniform, x_q)
+
+
+def _hits(simulate: Indicator, x: np.ndarray) -> np.ndarray:
+    h = np.asarray(simulate(x))
+    if h.shape != x.shape:
+        raise ValueError(f"simulate returned shape {h.shape} for x of shape {x.shape}")
+    return h.astype(bool)
+
+
+def cross_entropy_fit(
+    simulate: Indicator,
+    *,
+    lo: float,
+    hi: float,
+    bins: int = 64,
+    pilot: int = 2**14,
+    iterations: int = 3,
+    lam: float = 0.5,
+    seed: Any,
+    smoothing: float = 0.02,
+) -> DefensiveMixture:
+    """Fit a piecewise-constant proposal by the cross-entropy method.
+
+    Iteration k draws ``pilot`` points from the current proposal (the
+    uniform at k = 0) with generator ``batch_rng(seed, k)``, weights the hits
+    by ``w = p/q`` and sets the bin probabilities to the weighted hit mass per
+    bin, i.e. the histogram estimate of the zero-variance density
+    ``p(x) 1{hit(x)} / P``, mixed with ``smoothing`` times the uniform
+    (so no bin is empty). The result is wrapped in a defensive mixture with
+    weight ``lam`` on the uniform. If no iteration sees a hit, ``g`` is the
+    uniform (plain sampling in disguise).
+
+    Parameters
+    ----------
+    simulate : callable
+        ``simulate(x) -> bool array`` like x, deterministic.
+    lo, hi : float
+        Target Uniform(lo, hi).
+    bins : int
+        Number of equal bins on [lo, hi].
+    pilot : int
+        Draws per iteration.
+    iterations : int
+        Number of CE iterations, >= 1.
+    lam : float
+        Defensive weight in (0, 1]. Large lam bounds the weights tightly,
+        which the sequential CS needs (see :func:`importance_sequential`).
+    seed : int or sequence of int
+        Root seed of the pilot generators.
+    smoothing : float
+        Fraction of uniform mixed into the fitted bin probabilities, in [0, 1).
+
+    Returns
+    -------
+    DefensiveMixture
+        With ``info`` = {"pilot_tosses", "pilot_hits", "cpu_seconds", "fell_back"}.
+
+    Raises
+    ------
+    ValueError
+        On invalid parameters.
+    """
+    bins = check_int("bins", bins, 1)
+    pilot = check_int("pilot", pilot, 1)
+    iterations = check_int("iterations", iterations, 1)
+    if not 0.0 <= float(smoothing) < 1.0:
+        raise ValueError(f"smoothing must be in [0, 1), got {smoothing!r}")
+    if seed is None:
+        raise ValueError("seed must be given (an int or a sequence of ints), got None")
+    uniform = PiecewiseConstant.uniform(lo, hi, bins)
+    edges = uniform.edges
+    current = DefensiveMixture(1.0, uniform, lo, hi)
+    fitted = None
+    total_hits = 0
+    cpu0 = time.process_time()
+    for k in range(iterations):
+        rng = batch_rng(seed, k)
+        x = current.sample(pilot, rng)
+        h = _hits(simulate, x)
+        total_hits += int(h.sum())
+        if not h.any():
+            continue
+        w = current.weight(x[h])
+        mass = np.bincount(np.clip(np.searchsorted(edges, x[h], side="right") - 1, 0, bins - 1),
+                           weights=w, minlength=bins)
+        probs = (1 - smoothing) * mass / mass.sum() + smoothing * uniform.probs
+        fitted = PiecewiseConstant(edges, probs)
+        current = DefensiveMixture(lam, fitted, lo, hi)
+    info = {"pilot_tosses": pilot * iterations, "pilot_hits": total_hits,
+            "cpu_seconds": time.process_time() - cpu0, "fell_back": fitted is None}
+    return DefensiveMixture(lam, fitted if fitted is not None else uniform, lo, hi, info=info)
+
+
+def _is_sampler(simulate: Indicator, proposal: DefensiveMixture):
+    def sampler(n: int, rng: np.random.Generator) -> np.ndarray:
+        x = proposal.sample(n, rng)
+        return np.column_stack([proposal.weight(x), _hits(simulate, x)])
+
+    return sampler
+
+
+def _ess(w: np.ndarray) -> float:
+    s2 = float(np.sum(w * w))
+    return float(np.sum(w)) ** 2 / s2 if s2 > 0 else 0.0
+
+
+def importance_estimate(
+    simulate: Indicator,
+    proposal: DefensiveMixture,
+    *,
+    seed: Any,
+    n: int,
+    confidence: float = 0.95,
+    batch_size: int = 2**16,
+    progress: Callable | None = None,
+) -> Estimate:
+    """Fixed-n importance-sampling estimate of P = E_p[hit].
+
+    ``p_edge = mean(w * hit)`` is unbiased; its standard error is
+    ``std(w * hit, ddof=1)/sqrt(n)`` and ``ci`` is the CLT interval
+    ``p_edge +/- z * se`` clipped at 0 (asymptotic, not exact).
+
+    ``ess`` is Kish's effective sample size over ALL draws,
+    ``(sum w)**2 / sum w**2``; ``extra["ess_hits"]`` is the same over the hit
+    draws (weights ``w * hit``), which measures how many hits effectively
+    carry the estimate. ``variance_reduction`` is the per-draw ratio
+    ``p_edge (1 - p_edge) / var(w * hit)`` (plain per-toss variance over IS
+    per-draw variance), reported only with >= 10 hits; it ignores CPU cost
+    and the pilot run, see :func:`efficiency` for the per-second comparison.
+
+    Parameters
+    ----------
+    simulate : callable
+        ``simulate(x) -> bool array`` like x.
+    proposal : DefensiveMixture
+        Proposal density.
+    seed : int or sequence of int
+        Root seed of the batch ``SeedSequence``.
+    n : int
+        Number of draws.
+    confidence : float
+        In (0, 1).
+    batch_size : int
+        Draws per batch.
+    progress : callable, optional
+        ``progress(tosses, edges, p_hat, ci)`` after each batch.
+
+    Returns
+    -------
+    Estimate
+        method ``"importance"``, stopped ``"fixed"``; ``extra`` has ``se``,
+        ``per_toss_variance``, ``max_weight``, ``ess_hits``, ``cpu_seconds``.
+
+    Raises
+    ------
+    ValueError
+        On invalid parameters.
+    """
+    n = check_int("n", n, 2)
+    confidence = check_open_unit("confidence", confidence)
+    z = float(norm.ppf(0.5 + confidence / 2))
+    start, cpu0 = time.perf_counter(), time.process_time()
+    sw = sw2 = sy = sy2 = 0.0
+    t = k = nb = 0
+    wmax = 0.0
+    for index, out in iter_batches(_is_sampler(simulate, proposal), seed, batch_size, n):
+        w, h = out[:, 0], out[:, 1].astype(bool)
+        y = w * h
+        sw += float(w.sum())
+        sw2 += float(np.dot(w, w))
+        sy += float(y.sum())
+        sy2 += float(np.dot(y, y))
+        t += w.size
+        k += int(h.sum())
+        nb = index + 1
+        wmax = max(wmax, float(w.max()))
+        if progress is not None:
+            p_hat, var = sy / t, max(sy2 / t - (sy / t) ** 2, 0.0)
+            se = math.sqrt(var / t)
+            progress(t, k, p_hat, (max(p_hat - z * se, 0.0), p_hat + z * se))
+    p_hat = sy / t
+    var = max((sy2 - t * p_hat**2) / (t - 1), 0.0)
+    se = math.sqrt(var / t)
+    vr = p_hat * (1 - p_hat) / var if (k >= 10 and var > 0) else None
+    return Estimate(
+        p_edge=p_hat, ci=(max(p_hat - z * se, 0.0), p_hat + z * se), confidence=confidence,
+        tosses=t, edges=k, method="importance", seconds=time.perf_counter() - start,
+        batches=nb, stopped="fixed", ess=sw**2 / sw2 if sw2 > 0 else 0.0,
+        variance_reduction=vr,
+        extra={"se": se, "per_toss_variance": var, "max_weight": wmax,
+               "weight_bound": proposal.max_weight,
+               "ess_hits": sy**2 / sy2 if sy2 > 0 else 0.0,
+               "cpu_seconds": time.process_time() - cpu0, "interval": "clt"},
+    )
+
+
+class _WsrEB:
+    """Running predictable-plug-in empirical-Bernstein CS for means in [0, 1].
+
+    Waudby-Smith & Ramdas (2023, JRSS-B), Thm 2 / eqs. (13)-(15):
+    mu_t = (1/2 + sum X)/(t + 1), sigma2_t = (1/4 + sum (X_i - mu_i)**2)/(t + 1),
+    lambda_t = min(sqrt(2 log(2/alpha) / (sigma2_{t-1} t log(1 + t))), c),
+    C_t = sum(lambda X)/sum(lambda) +/- (log(2/alpha) + sum v psi_E(lambda))/sum(lambda),
+    v_i = 4 (X_i - mu_{i-1})**2, psi_E(l) = (-log(1 - l) - l)/4.
+    """
+
+    def __init__(self, alpha: float, cap: float = 0.5):
+        self.log2a = math.log(2 / alpha)
+        self.cap = cap
+        self.t = 0
+        self.sum_x = 0.0
+        self.sum_d2 = 0.0  # sum (X_i - mu_i)^2
+        self.sum_lx = 0.0
+        self.sum_l = 0.0
+        self.sum_vpsi = 0.0
+
+    def update(self, x: np.ndarray) -> tuple[float, float]:
+        n = x.size
+        i = self.t + np.arange(1, n + 1, dtype=float)  # 1-based times
+        cum_x = self.sum_x + np.cumsum(x)
+        mu = (0.5 + cum_x) / (i + 1)  # mu_i
+        mu_prev = np.concatenate([[(0.5 + self.sum_x) / (self.t + 1)], mu[:-1]])
+        cum_d2 = self.sum_d2 + np.cumsum((x - mu) ** 2)
+        sig2_prev = np.concatenate([[(0.25 + self.sum_d2) / (self.t + 1)], ((0.25 + cum_d2) / (i + 1))[:-1]])
+        lam = np.minimum(np.sqrt(2 * self.log2a / (sig2_prev * i * np.log1p(i))), self.cap)
+        v = 4 * (x - mu_prev) ** 2
+        psi = (-np.log1p(-lam) - lam) / 4
+        self.t += n
+        self.sum_x = float(cum_x[-1])
+        self.sum_d2 = float(cum_d2[-1])
+        self.sum_lx += float(np.dot(lam, x))
+        self.sum_l += float(lam.sum())
+        self.sum_vpsi += float(np.dot(v, psi))
+        centre = self.sum_lx / self.sum_l
+        half = (self.log2a + self.sum_vpsi) / self.sum_l
+        return max(centre - half, 0.0), min(centre + half, 1.0)
+
+
+def wsr_bernstein_cs(x: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:
+    """Predictable-plug-in empirical-Bernstein CS for a mean of values in [0, 1].
+
+    Waudby-Smith & Ramdas (2023), Thm 2 (truncation c = 1/2), evaluated at
+    the last time of ``x``; valid uniformly over time.
+
+    Parameters
+    ----------
+    x : array_like, shape (t,)
+        Observations in [0, 1], in order.
+    confidence : float
+        In (0, 1).
+
+    Returns
+    -------
+    (lo, hi) : tuple of float
+
+    Raises
+    ------
+    ValueError
+        If x is empty or leaves [0, 1], or confidence is outside (0, 1).
+    """
+    alpha = 1.0 - check_open_unit("confidence", confidence)
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 1 or x.size == 0 or np.any(x < 0) or np.any(x > 1):
+        raise ValueError("x must be a non-empty 1-d array with values in [0, 1]")
+    return _WsrEB(alpha).update(x)
+
+
+def importance_sequential(
+    simulate: Indicator,
+    proposal: DefensiveMixture,
+    *,
+    seed: Any,
+    rel_precision: float = 0.1,
+    confidence: float = 0.95,
+    max_tosses: int = 10**8,
+    batch_size: int = 2**14,
+    progress: Callable | None = None,
+) -> Estimate:
+    """Sequential importance sampling with an anytime-valid CS.
+
+    With ``B = proposal.max_weight`` (<= 1/lam), ``Y_i = w_i hit_i / B`` lies
+    in [0, 1] with mean P/B. The predictable-plug-in empirical-Bernstein CS
+    of Waudby-Smith & Ramdas (2023, Thm 2) for E[Y], times B, is a CS for P
+    valid at any stopping time. Sampling stops after the first batch with
+    ``(hi - lo)/(2 p_hat) <= rel_precision`` (p_hat = mean(w hit), unbiased
+    for a fixed n), or at ``max_tosses``.
+
+    The CS has a range term ~ log(2/alpha)/(c t) in Y units, so it needs at
+    least ~ B log(2/alpha) / (c rel_precision P) draws whatever the variance:
+    a small lam (large B) costs that much, which is why lam ~ 0.5 is advised.
+
+    Parameters
+    ----------
+    simulate : callable
+        ``simulate(x) -> bool array`` like x.
+    proposal : DefensiveMixture
+        Proposal density.
+    seed : int or sequence of int
+        Root seed of the batch ``SeedSequence``.
+    rel_precision : float
+        Target relative half-width, > 0.
+    confidence : float
+        In (0, 1).
+    max_tosses : int
+        Budget of draws.
+    batch_size : int
+        Draws per batch.
+    progress : callable, optional
+        ``progress(tosses, edges, p_hat, ci)`` after each batch.
+
+    Returns
+    -------
+    Estimate
+        method ``"importance"``, stopped ``"precision"`` or ``"max_tosses"``,
+        ``ess`` over all draws, ``extra["cs"] = "wsr-prpl-eb"``.
+
+    Raises
+    ------
+    ValueError
+        On invalid parameters.
+    """
+    rel_precision = check_positive("rel_precision", rel_precision)
+    confidence = check_open_unit("confidence", confidence)
+    max_tosses = check_int("max_tosses", max_tosses, 1)
+    bound = proposal.max_weight
+    cs = _WsrEB(1.0 - confidence)
+    start, cpu0 = time.perf_counter(), time.process_time()
+    sw = sw2 = sy = sy2 = 0.0
+    t = k = nb = 0
+    ci = (0.0, bound)
+    stopped = "max_tosses"
+    for index, out in iter_batches(_is_sampler(simulate, proposal), seed, batch_size, max_tosses):
+        w, h = out[:, 0], out[:, 1].astype(bool)
+        y = w * h
+        lo, hi = cs.update(np.minimum(y / bound, 1.0))
+        ci = (lo * bound, hi * bound)
+        sw += float(w.sum())
+        sw2 += float(np.dot(w, w))
+        sy += float(y.sum())
+        sy2 += float(np.dot(y, y))
+        t += w.size
+        k += int(h.sum())
+        nb = index + 1
+        p_hat = sy / t
+        if progress is not None:
+            progress(t, k, p_hat, ci)
+        if p_hat > 0 and (ci[1] - ci[0]) / (2 * p_hat) <= rel_precision:
+            stopped = "precision"
+            break
+    p_hat = sy / t
+    var = max((sy2 - t * p_hat**2) / (t - 1), 0.0) if t > 1 else 0.0
+    return Estimate(
+        p_edge=p_hat, ci=ci, confidence=confidence, tosses=t, edges=k,
+        method="importance", seconds=time.perf_counter() - start, batches=nb,
+        stopped=stopped, ess=sw**2 / sw2 if sw2 > 0 else 0.0,
+        variance_reduction=p_hat * (1 - p_hat) / var if (k >= 10 and var > 0) else None,
+        extra={"per_toss_variance": var, "weight_bound": bound,
+               "ess_hits": sy**2 / sy2 if sy2 > 0 else 0.0,
+               "cpu_seconds": time.process_time() - cpu0, "cs": "wsr-prpl-eb",
+               "rel_precision": rel_precision},
+    )
+
+
+def variance_per_second(variance: float, seconds: float, tosses: int) -> float:
+    """Variance of the mean achievable with one CPU-second.
+
+    Parameters
+    ----------
+    variance : float
+        Per-toss variance (p (1 - p) for plain sampling, var(w hit) for IS).
+    seconds : float
+        CPU seconds spent on ``tosses`` draws.
+    tosses : int
+        Number of draws.
+
+    Returns
+    -------
+    float
+        ``variance * seconds / tosses`` (lower is better).
+    """
+    check_positive("seconds", seconds)
+    check_int("tosses", tosses, 1)
+    return float(variance) * float(seconds) / tosses
+
+
+def efficiency(
+    plain_variance: float, plain_seconds: float, is_variance: float, is_seconds: float,
+    *, plain_tosses: int = 1, is_tosses: int = 1,
+) -> float:
+    """Work-normalised efficiency of IS over plain sampling.
+
+    ``(variance * seconds)_plain / (variance * seconds)_IS`` with seconds per
+    toss (total seconds divided by ``*_tosses``); > 1 means IS wins per
+    CPU-second. Include the pilot run's CPU time in ``is_seconds`` for an
+    honest comparison.
+
+    Parameters
+    ----------
+    plain_variance, is_variance : float
+        Per-toss variances (plain: p (1 - p)).
+    plain_seconds, is_seconds : float
+        CPU seconds of the runs.
+    plain_tosses, is_tosses : int
+        Draws of the runs (default 1: seconds already per toss).
+
+    Returns
+    -------
+    float
+    """
+    num = variance_per_second(plain_variance, plain_seconds, plain_tosses)
+    den = variance_per_second(is_variance, is_seconds, is_tosses)
+    return num / den if den > 0 else math.inf
