@@ -114,3 +114,146 @@ def numerical_study(betas=(0.04, 0.23), gamma: float = 0.4, z_drop: float = 1e4,
                 if progress is not None:
                     progress(tosses * repeats)
     return rows
+
+
+# --- statistical knobs ----------------------------------------------------------------
+
+PRECISIONS = (0.2, 0.1, 0.05, 0.02)
+#: the sequential rule looks after every batch: 2^16 nickel tosses (~13 edges) keep the
+#: overshoot past a loose target small
+STUDY_BATCH = {"sequential": 1 << 16}
+
+
+@dataclass(frozen=True)
+class MethodRow:
+    """One estimator run to a target relative precision on one scene."""
+
+    method: str
+    target: float               # requested relative half-width
+    achieved: float             # (hi - lo) / (2 p) of the reported interval
+    p_edge: float
+    ci: tuple
+    tosses: int                 # tosses the estimate uses
+    simulated: int              # tosses simulated (pilot and discarded batch tails included)
+    cpu_seconds: float          # process CPU time (all threads)
+    wall_seconds: float
+    measured: bool              # False: plain's oracle n, priced at the measured cost per toss
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["ci"] = list(self.ci)
+        return d
+
+
+def statistical_study(scene, precisions=PRECISIONS, methods=("plain", "sequential", "inverse", "importance"),
+                      seed: int = 0, max_cpu_seconds: float = 600.0, progress=None) -> list[MethodRow]:
+    """CPU seconds each estimator needs to reach each relative precision on ``scene``.
+
+    ``sequential``, ``inverse`` and ``importance`` run to the target with their own
+    (valid) stopping rules. ``plain`` cannot stop at a precision without knowing p: its
+    row is the fixed n = z^2 (1 - p)/(p c^2) an oracle would choose, with p from the
+    longest valid run, priced at the CPU cost per toss measured on plain runs (marked
+    ``measured=False``); one plain run of that n is measured at the loosest target.
+    Targets whose predicted cost exceeds ``max_cpu_seconds`` are skipped.
+    """
+    from scipy.stats import norm
+
+    from .sampling import estimate
+    rows: list[MethodRow] = []
+    cost = {}                                   # method -> CPU seconds per unit 1/c^2
+    for method in methods:
+        if method == "plain":
+            continue
+        for c in sorted(precisions, reverse=True):
+            if method in cost and cost[method] / c ** 2 > max_cpu_seconds:
+                continue
+            cpu, wall = time.process_time(), time.perf_counter()
+            est, counter = estimate(scene, method, seed=seed, rel_precision=c,
+                                    batch_size=STUDY_BATCH.get(method))
+            cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+            cost[method] = cpu * c ** 2
+            rows.append(MethodRow(method, c, est.rel_half_width, est.p_edge, tuple(est.ci), est.tosses,
+                                  counter.tosses, cpu, wall, True))
+            if progress is not None:
+                progress(counter.tosses)
+    if "plain" in methods:
+        ref = max((r for r in rows if r.method != "importance"), key=lambda r: r.tosses, default=None)
+        p = ref.p_edge if ref is not None else None
+        if p:
+            z = float(norm.ppf(0.975))
+            n0 = int(math.ceil(z * z * (1 - p) / (p * max(precisions) ** 2)))
+            cpu, wall = time.process_time(), time.perf_counter()
+            est, counter = estimate(scene, "plain", seed=seed, tosses=n0)
+            cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+            per_toss = cpu / n0
+            for c in sorted(precisions, reverse=True):
+                n = int(math.ceil(z * z * (1 - p) / (p * c * c)))
+                if c == max(precisions):
+                    rows.append(MethodRow("plain", c, est.rel_half_width, est.p_edge, tuple(est.ci), n0, n0,
+                                          cpu, wall, True))
+                else:
+                    rows.append(MethodRow("plain", c, c, p, (math.nan, math.nan), n, n, per_toss * n,
+                                          math.nan, False))
+    return rows
+
+
+# --- the study, its table and its plot ------------------------------------------------
+
+@dataclass(frozen=True)
+class AccuracyStudy:
+    """``numerical`` at the paper's Z_d (bias) and at a physical Z_d (flips), and ``statistical``."""
+
+    numerical: list
+    numerical_low_z: list
+    statistical: list
+    z_drop: float
+    z_low: float
+    tosses: int
+    seed: int
+
+    def to_dict(self) -> dict:
+        return {"z_drop": self.z_drop, "z_low": self.z_low, "tosses": self.tosses, "seed": self.seed,
+                "numerical": [r.to_dict() for r in self.numerical],
+                "numerical_low_z": [r.to_dict() for r in self.numerical_low_z],
+                "statistical": [r.to_dict() for r in self.statistical]}
+
+
+def accuracy_study(quick: bool = True, seed: int = 0, progress=None) -> AccuracyStudy:
+    """The whole ``coin-toss accuracy`` study (``quick``: a few minutes on 2 cores)."""
+    from .experiments import NICKEL, paper_scene
+    tosses = 200_000 if quick else 1_000_000
+    z_low = 20.0
+    num = numerical_study(tosses=tosses, seed=seed, progress=progress)
+    low_knobs = {k: v for k, v in KNOBS.items() if k != "z_drop"}
+    low = numerical_study(z_drop=z_low, tosses=tosses, seed=seed, knobs=low_knobs, progress=progress)
+    scene = paper_scene(Coin(NICKEL.beta, 0.4), 1e4)
+    stat = statistical_study(scene, precisions=PRECISIONS, seed=seed,
+                             max_cpu_seconds=120.0 if quick else 3600.0, progress=progress)
+    return AccuracyStudy(num, low, stat, 1e4, z_low, tosses, seed)
+
+
+def render_markdown(study: AccuracyStudy, command: str) -> str:
+    """The study's tables as Markdown (with the command that regenerates them)."""
+    out = [f"Regenerate: `{command}`. Numerical knobs: the same seeded launches as a tight reference "
+           f"(contact_tol 1e-14, slide_tol 1e-9, max_events 1e5; Z_d knob: Z_d = {Z_REFERENCE:g}); "
+           f"{study.tosses:,} launches per coin; speeds are medians of 3 runs, all threads.", ""]
+    for title, rows in ((f"Z_d = {study.z_drop:g}: bias in P_e (the chaotic regime: a flip here is a "
+                         "decorrelated outcome, not an error)", study.numerical),
+                        (f"Z_d = {study.z_low:g} (a physical drop): flips measure numerical error",
+                         study.numerical_low_z)):
+        out += [f"**{title}**", "",
+                "| knob | value | β | tosses/s | flipped | P_e − P_e,ref (± paired SE) | truncated |",
+                "|---|---|---|---|---|---|---|"]
+        for r in rows:
+            mark = " (default)" if r.default else ""
+            out.append(f"| {r.knob} | {r.value:g}{mark} | {r.beta:g} | {r.tosses_per_second:,.0f} | "
+                       f"{r.flip_fraction:.2%} | {r.bias:+.2e} ± {r.bias_se:.1e} | {r.truncated} |")
+        out.append("")
+    out += ["**Statistical knobs** (nickel, β = 0.04, γ = 0.4, Z_d = 10⁴): CPU seconds (all threads) to a "
+            "relative half-width of the 95 % interval.", "",
+            "| method | target | achieved | P_e | tosses used | tosses simulated | CPU s |", "|---|---|---|---|---|---|---|"]
+    for r in study.statistical:
+        note = "" if r.measured else " (oracle n, priced)"
+        out.append(f"| {r.method}{note} | {r.target:.0%} | {r.achieved:.1%} | {r.p_edge:.3g} | {r.tosses:,} | "
+                   f"{r.simulated:,} | {r.cpu_seconds:.1f} |")
+    return "\n".join(out) + "\n"

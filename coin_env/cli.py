@@ -247,6 +247,21 @@ def _cmd_reproduce(args):
     _emit(args, out, f"wrote {', '.join(files.values())} to {args.out}/ in {rep.seconds['total']:.0f} s")
 
 
+def _cmd_accuracy(args):
+    from pathlib import Path
+
+    from .accuracy import accuracy_study, render_markdown
+    from .figures import plot_accuracy
+    out_dir = Path(args.out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    study = accuracy_study(quick=not args.full, seed=args.seed)
+    command = f"coin-toss accuracy {'--full' if args.full else '--quick'} --seed {args.seed} --out {args.out}"
+    (out_dir / "accuracy.md").write_text(render_markdown(study, command))
+    plot_accuracy(study).savefig(out_dir / "accuracy.png", dpi=130)
+    payload = {"out": str(out_dir), "files": ["accuracy.md", "accuracy.png"], **study.to_dict()}
+    _emit(args, payload, f"wrote {out_dir / 'accuracy.md'} and {out_dir / 'accuracy.png'}")
+
+
 # --- bench ----------------------------------------------------------------------
 
 def bench(scene, tosses, repeats=5, seed=0):
@@ -357,6 +372,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_nickel)
+
+    p = sub.add_parser("accuracy", help="what accuracy costs in time: numerical and statistical knobs")
+    speed = p.add_mutually_exclusive_group()
+    speed.add_argument("--quick", action="store_true", help="the default: a few minutes on 2 cores")
+    speed.add_argument("--full", action="store_true", help="more tosses, and the 2 %% targets measured")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="accuracy")
+    p.set_defaults(func=_cmd_accuracy)
 
     p = sub.add_parser("fit", help="binomial GLM fits of P_e(beta) and their extrapolation, as a PNG")
     p.add_argument("--gamma", type=float, default=0.4)

@@ -267,3 +267,42 @@ def plot_glm(ext, measured: dict | None = None) -> Figure:
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def plot_accuracy(study) -> Figure:
+    """Pareto plots of ``accuracy.AccuracyStudy``: numerical error against seconds per
+    million tosses (left), and relative precision against CPU seconds (right), log-log."""
+    fig = Figure(figsize=(12, 5))
+    ax, bx = fig.subplots(1, 2)
+    markers = {"contact_tol": "o", "slide_tol": "s", "max_events": "^", "z_drop": "D"}
+    for i, beta in enumerate(sorted({r.beta for r in study.numerical})):
+        for knob, m in markers.items():
+            rows = [r for r in study.numerical if r.beta == beta and r.knob == knob]
+            if not rows:
+                continue
+            x = [1e6 / r.tosses_per_second for r in rows]
+            y = [max(abs(r.bias), r.bias_se) for r in rows]
+            ax.plot(x, y, m + "-", color=_GAMMA_COLOURS[i], ms=5, label=f"β={beta:g} {knob}")
+            for r, xx, yy in zip(rows, x, y):
+                if r.default:
+                    ax.plot(xx, yy, "*", color="k", ms=10)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("seconds per 10⁶ tosses (2 threads)")
+    ax.set_ylabel("|P_e − P_e,ref| (or its paired SE when smaller)")
+    ax.set_title(f"Numerical knobs at Z_d = {study.z_drop:g} (★ = default)")
+    ax.legend(fontsize=7, ncol=2)
+    for j, method in enumerate(("plain", "sequential", "inverse", "importance")):
+        rows = [r for r in study.statistical if r.method == method]
+        if rows:
+            bx.plot([r.cpu_seconds for r in rows], [r.target for r in rows], "o-",
+                    color=_GAMMA_COLOURS[j], label=method + (" (oracle n)" if method == "plain" else ""))
+    bx.set_xscale("log")
+    bx.set_yscale("log")
+    bx.invert_yaxis()
+    bx.set_xlabel("CPU seconds")
+    bx.set_ylabel("relative half-width of the 95 % interval")
+    bx.set_title("Statistical knobs: the nickel (β = 0.04, γ = 0.4)")
+    bx.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
