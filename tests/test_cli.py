@@ -75,3 +75,75 @@ def test_console_script_entry_point_runs():
                           capture_output=True, text=True, check=True)
     assert json.loads(proc.stdout)["outcome"] == "edge"
     assert math.isfinite(json.loads(proc.stdout)["energy_final"])
+
+
+@pytest.mark.parametrize("method", ["plain", "sequential", "inverse", "importance"])
+def test_estimate_methods_json_keys(capsys, method):
+    argv = ["estimate", "--method", method, "--beta", "0.3", "--gamma", "0.4", "--z-drop", "20",
+            "--rel-precision", "0.2", "--seed", "3", "--json", "--quiet"]
+    if method == "plain":
+        argv += ["--tosses", "5000"]
+    code, out, _ = run(capsys, argv)
+    assert code == 0
+    data = json.loads(out)
+    assert set(data) >= {"p_edge", "ci", "confidence", "tosses", "edges", "method", "seconds"}
+    assert data["method"] == method and data["ci"][0] <= data["p_edge"] <= data["ci"][1]
+    if method == "importance":
+        assert data["ess"] > 0 and "variance_reduction" in data
+    if method != "plain":
+        assert (data["ci"][1] - data["ci"][0]) / (2 * data["p_edge"]) <= 0.2
+
+
+def test_estimate_scene_with_flag_override(capsys):
+    base = ["estimate", "--scene", "nut-GH", "--tosses", "4000", "--seed", "1", "--json"]
+    a = json.loads(run(capsys, base)[1])
+    b = json.loads(run(capsys, base + ["--beta", "0.23", "--gamma", "0.4", "--z-drop", "10000"])[1])
+    c = json.loads(run(capsys, base + ["--z-drop", "50"])[1])
+    assert a["edges"] == b["edges"]          # the preset's own values, given explicitly
+    assert a["edges"] != c["edges"]          # an override changes the toss
+
+
+def test_scenes_lists_presets_and_shows_toml(capsys):
+    data = json.loads(run(capsys, ["scenes", "--json"])[1])
+    names = {s["name"] for s in data["scenes"]}
+    assert {"paper-fig3", "nickel", "pound", "nut-AB", "nut-DE", "nut-GH", "nut-JKL", "die", "keller",
+            "vulovic-prange"} <= names
+    code, out, _ = run(capsys, ["scenes", "--show", "keller"])
+    assert code == 0 and "first-impact" in out
+
+
+def test_fit_writes_png_and_predicts(capsys, tmp_path):
+    png = tmp_path / "fit.png"
+    code, out, _ = run(capsys, ["fit", "--betas", "0.2", "0.3", "0.43", "--tosses", "20000", "--z-drop", "100",
+                                "--out", str(png), "--json"])
+    assert code == 0 and png.stat().st_size > 1000
+    data = json.loads(out)
+    assert len(data["fits"]) == 4 and len(data["rows"]) == 2
+    assert all(r["lo"] <= r["p"] <= r["hi"] for rows in data["rows"] for r in rows)
+
+
+def test_nickel_headline_side_by_side(capsys):
+    code, out, _ = run(capsys, ["nickel", "--z-drop", "100", "--rel-precision", "0.5",
+                                "--tosses-per-beta", "20000", "--json", "--quiet"])
+    assert code == 0
+    data = json.loads(out)
+    assert set(data) >= {"direct", "logistic", "paper", "paper_inside_direct_ci"}
+    assert data["paper"]["one_in"] == 6000
+    assert data["direct"]["ci_lo"] <= data["direct"]["p"] <= data["direct"]["ci_hi"]
+
+
+@pytest.mark.parametrize("argv, name", [
+    (["estimate", "--scene", "no-such-scene", "--tosses", "10"], "no-such-scene"),
+    (["estimate", "--beta", "0.1", "--gamma", "0.4", "--z-drop", "10", "--method", "plain"], "tosses"),
+    (["estimate", "--beta", "0.1", "--gamma", "0.4", "--z-drop", "10", "--method", "sequential",
+      "--rel-precision", "0"], "rel_precision"),
+    (["estimate", "--beta", "0.1", "--gamma", "0.4", "--z-drop", "10", "--tosses", "10",
+      "--confidence", "1.5"], "confidence"),
+    (["simulate", "--scene", "nickel"], "--theta"),
+    (["scenes", "--show", "nope"], "--show"),
+])
+def test_bad_input_of_the_newer_commands(capsys, argv, name):
+    code, out, err = run(capsys, argv + ["--json"])
+    assert code == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and name in lines[0]
