@@ -42,8 +42,9 @@ class Budget:
     nut_tosses: int = 150_000
     pound_tosses: int = 1_000_000
     nickel_rel_precision: float = 0.1
-    nickel_max_tosses: int = 3_000_000
+    nickel_max_tosses: int = 10_000_000
     nickel_batch: int = 1 << 18
+    glm_tosses: int = 100_000
     zdrop_beta: float = 0.23
     zdrop_gammas: tuple = (0.4, 0.6, 0.8)
     zdrop_list: tuple = (2, 5, 10, 22, 50, 100, 300, 1e3, 3e3, 1e4, 3e4)
@@ -57,7 +58,7 @@ class Budget:
         """Upper bound of the tosses ``reproduce`` runs (for the progress bar)."""
         return (len(self.fig5_betas) * len(self.fig5_gammas) * self.fig5_tosses
                 + (len(self.gamma_grid) + 1) * len(ex.TABLE_I) * self.nut_tosses
-                + self.pound_tosses + self.nickel_max_tosses
+                + self.pound_tosses + self.nickel_max_tosses + len(ex.THICK_BETAS) * self.glm_tosses
                 + len(self.zdrop_gammas) * len(self.zdrop_list) * self.zdrop_tosses
                 + len(self.basin_z) * self.basin_n_theta)
 
@@ -67,7 +68,7 @@ FULL = Budget(fig5_betas=(0.04, 0.06, 0.08, 0.1, 0.12, 0.15, 0.19, 0.23, 0.27, 0
                           math.pi / 4),
               fig5_tosses=2_000_000, gamma_grid=(0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.7, 0.8),
               nut_tosses=2_000_000, pound_tosses=10_000_000, nickel_rel_precision=0.03,
-              nickel_max_tosses=100_000_000, nickel_batch=1 << 20, zdrop_tosses=1_000_000,
+              nickel_max_tosses=100_000_000, nickel_batch=1 << 20, glm_tosses=2_000_000, zdrop_tosses=1_000_000,
               basin_n_theta=20_000)
 
 
@@ -85,6 +86,7 @@ class ReproductionReport:
     table1: ex.Table1
     pound: ex.PointEstimate
     nickel: ex.PointEstimate
+    glm: ex.GlmExtrapolation
     zdrop: ex.ZDropSweep
     basins: ex.Basins
     fig3: dict
@@ -95,6 +97,7 @@ class ReproductionReport:
         return {"out_dir": self.out_dir, "quick": self.quick, "seed": self.seed, "z_drop": self.z_drop,
                 "budget": asdict(self.budget), "grid": self.grid.to_dict(), "gamma_fit": self.gamma_fit.to_dict(),
                 "table1": self.table1.to_dict(), "pound": self.pound.to_dict(), "nickel": self.nickel.to_dict(),
+                "glm": self.glm.to_dict(),
                 "zdrop": self.zdrop.to_dict(), "basins": self.basins.to_dict(), "fig3": self.fig3,
                 "files": self.files, "seconds": self.seconds}
 
@@ -125,7 +128,7 @@ def reproduce(out_dir, *, quick: bool = True, seed: int = 0, progress: bool = Fa
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     b = budget if budget is not None else (QUICK if quick else FULL)
-    s_fig5, s_gamma, s_table, s_pound, s_nickel, s_zdrop = ex.child_seeds(seed, 6)
+    s_fig5, s_gamma, s_table, s_pound, s_nickel, s_zdrop, s_glm = ex.child_seeds(seed, 7)
     bar, update = _bar(progress, b.planned_tosses())
     seconds = {}
     t_all = time.perf_counter()
@@ -152,6 +155,8 @@ def reproduce(out_dir, *, quick: bool = True, seed: int = 0, progress: bool = Fa
         nickel = timed("nickel", ex.pe_sequential, ex.NICKEL.beta, ex.GAMMA_PAPER, z_drop, seed=s_nickel,
                        rel_precision=b.nickel_rel_precision, max_tosses=b.nickel_max_tosses,
                        batch_size=b.nickel_batch, numerics=numerics, progress=update)
+        glm = timed("glm", ex.glm_extrapolation, ex.THICK_BETAS, ex.GAMMA_PAPER, z_drop, b.glm_tosses, s_glm,
+                    targets=(ex.NICKEL.beta, ex.POUND.beta), numerics=numerics, progress=update)
         zdrop = timed("zdrop", ex.pe_vs_zdrop, b.zdrop_beta, b.zdrop_gammas, b.zdrop_list, b.zdrop_tosses,
                       s_zdrop, progress=update, numerics=numerics)
         bas = timed("basins", ex.basins, b.basin_beta, b.basin_gamma, b.basin_z, b.basin_n_theta,
@@ -168,7 +173,11 @@ def reproduce(out_dir, *, quick: bool = True, seed: int = 0, progress: bool = Fa
     for name, fig in (("fig3", figures.plot_fig3(tr)),
                       ("fig5", figures.plot_fig5(grid, ex.TABLE_I, pound, nickel, ex.POUND, ex.NICKEL)),
                       ("basins", figures.plot_basins(bas)),
-                      ("pe_vs_zdrop", figures.plot_pe_vs_zdrop(zdrop, z_drop, marks))):
+                      ("pe_vs_zdrop", figures.plot_pe_vs_zdrop(zdrop, z_drop, marks)),
+                      ("glm", figures.plot_glm(glm, {"nickel, direct (sequential CS)":
+                                                     (nickel.beta, nickel.p, nickel.ci_lo, nickel.ci_hi),
+                                                     "pound, direct": (pound.beta, pound.p, pound.ci_lo,
+                                                                       pound.ci_hi)}))):
         path = out / f"{name}.png"
         fig.savefig(path, dpi=130)
         files[name] = path.name
@@ -178,7 +187,7 @@ def reproduce(out_dir, *, quick: bool = True, seed: int = 0, progress: bool = Fa
     fig3.update(beta=FIG3_COIN.beta, gamma=FIG3_COIN.gamma, k=FIG3_COIN.k, z_drop=FIG3_LAUNCH.z_drop,
                 theta_drop=FIG3_LAUNCH.theta_drop)
     rep = ReproductionReport(str(out), budget is None and quick, int(seed), float(z_drop), b, grid, gfit, table,
-                             pound, nickel, zdrop, bas, fig3, files, seconds)
+                             pound, nickel, glm, zdrop, bas, fig3, files, seconds)
     text = render_markdown(rep, custom_budget=budget is not None)
     (out / "report.md").write_text(text)
     files["report"] = "report.md"
@@ -299,7 +308,7 @@ def render_markdown(rep: ReproductionReport, custom_budget: bool = False) -> str
     """The text of ``report.md``: deterministic given the report's data (no timings)."""
     from scipy.stats import binomtest, chi2
 
-    b, z = rep.budget, rep.z_drop
+    z = rep.z_drop
     mode = "--quick" if rep.quick else "--full"
     L = []
     add = L.append
@@ -348,7 +357,6 @@ def render_markdown(rep: ReproductionReport, custom_budget: bool = False) -> str
            f"**outside** our interval: at Z_d = {z:g} this model gives "
            f"{'more' if nk.p > 1 / 6000 else 'fewer'} edge landings, ratio {nk.p * 6000:.2f} to the claim.")
         + nickel_extra)
-    big = zs.z_drops >= 1e3
     zd_text = _zdrop_verdict(zs, drift, j_used)
     add(f"- **Drop height**: {zd_text['summary']} See the Z_d section.")
     add(f"- **Fig. 3 toss** (β = 0.4, γ = 0.8, Z_d = 4, θ_d = 1.489): ends **{rep.fig3['outcome']}** after "
@@ -429,6 +437,26 @@ def render_markdown(rep: ReproductionReport, custom_budget: bool = False) -> str
     add(f"\nNickel method: {nk.method}; truncated tosses: {nk.truncated}. The nickel's β is uncertain (tip-over "
         "0.037 head up, 0.051 head down; aspect angle 0.092) and P_e is steep in β (Fig. 5), so the paper's "
         "\"1 in 6000\" is a statement about β = 0.04 and γ = 0.4 only; it was never tested experimentally.\n")
+
+    # --- logistic extrapolation ---
+    gl = rep.glm
+    add("## The paper's route: extrapolating P_e(β) from thick coins\n")
+    add(f"![GLM fits]({rep.files.get('glm', 'glm.png')})\n")
+    add(f"Binomial GLMs of simulated counts at β = {_list(gl.grid.betas)} (γ = {gl.grid.gammas[0]:g}, "
+        f"{gl.grid.tosses:,} tosses each), every (covariate, link) pair, ranked by AIC. Regenerate: "
+        f"`coin-toss fit --gamma {gl.grid.gammas[0]:g} --betas {_list(gl.grid.betas)} --targets "
+        f"{_list(gl.targets)} --z-drop {ex._fmt(gl.grid.z_drop)} --tosses {gl.grid.tosses} --seed {gl.grid.seed}`.\n")
+    add("| model | AIC | deviance | " + " | ".join(f"P_e(β = {t:g}) [95 % CI]" for t in gl.targets) + " |")
+    add("|---|---|---|" + "---|" * len(gl.targets))
+    for i, f in enumerate(gl.fits):
+        add(f"| {f.name}{'' if f.converged else ' (not converged)'} | {f.aic:.1f} | {f.deviance:.2f} | "
+            + " | ".join(f"{_g(r[i]['p'])} [{_g(r[i]['lo'])}, {_g(r[i]['hi'])}]" for r in gl.rows) + " |")
+    best = gl.best(ex.NICKEL.beta)
+    add(f"\nThe best model by AIC, {best['model']}, extrapolates the nickel to {_g(best['p'])} "
+        f"[{_g(best['lo'])}, {_g(best['hi'])}] = {_one_in(best['p'])}; the direct estimate above is "
+        f"{_g(nk.p)} {_ci(nk)}. Models linear in β instead of log β miss the thin-coin curvature and "
+        "are rejected by AIC; their extrapolations show how much the paper's \"1 in 6000\" depends on the "
+        "curve drawn through Fig. 5.\n")
 
     # --- Z_d ---
     add("## Choice of the drop height Z_d\n")

@@ -45,14 +45,15 @@ def test_script_runs_as_a_program(tmp_path):
 TINY_BUDGET = report.Budget(
     fig5_betas=(0.2, 0.7853981633974483), fig5_gammas=(0.4, 0.8), fig5_tosses=300,
     gamma_grid=(0.3, 0.4, 0.6), nut_tosses=400, pound_tosses=500,
-    nickel_rel_precision=0.5, nickel_max_tosses=2000, nickel_batch=1000,
+    nickel_rel_precision=0.5, nickel_max_tosses=2000, nickel_batch=1000, glm_tosses=2000,
     zdrop_gammas=(0.4,), zdrop_list=(3, 100, 1e4), zdrop_tosses=300,
     basin_z=(2, 1e3), basin_n_theta=100)
 
 
 def test_reproduce_tiny_budget_writes_report_and_pngs(tmp_path):
     rep = report.reproduce(tmp_path / "a", seed=3, budget=TINY_BUDGET)
-    for name in ("fig3.png", "fig5.png", "basins.png", "pe_vs_zdrop.png", "report.md", "results.json"):
+    for name in ("fig3.png", "fig5.png", "basins.png", "pe_vs_zdrop.png", "glm.png", "report.md",
+                 "results.json"):
         path = tmp_path / "a" / name
         assert path.exists() and path.stat().st_size > 0, name
     text = (tmp_path / "a" / "report.md").read_text()
@@ -67,4 +68,4 @@ def test_reproduce_tiny_budget_writes_report_and_pngs(tmp_path):
 
 def test_budgets():
     assert report.QUICK.planned_tosses() < report.FULL.planned_tosses()
-    assert report.QUICK.planned_tosses() < 2e7
+    assert report.QUICK.planned_tosses() < 2.5e7      # about 3 minutes on 2 cores
