@@ -69,3 +69,14 @@ def test_reproduce_tiny_budget_writes_report_and_pngs(tmp_path):
 def test_budgets():
     assert report.QUICK.planned_tosses() < report.FULL.planned_tosses()
     assert report.QUICK.planned_tosses() < 2.5e7      # about 3 minutes on 2 cores
+
+
+def test_scene_table_covers_every_preset(capsys):
+    import json
+
+    from coin_env.scenes import PRESETS
+    _load("scene_table.py").main(["--tosses", "500", "--thin-tosses", "500", "--speed-tosses", "500", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert [r["scene"] for r in out["presets"]] == list(PRESETS)
+    assert all(r["ci95"][0] <= r["p_edge"] <= r["ci95"][1] for r in out["presets"])
+    assert len(out["friction"]) == 3 and all(v > 0 for v in out["speed"].values())

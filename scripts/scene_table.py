@@ -1,0 +1,75 @@
+"""Scene tables of the README: speed of each effect, P_e of every preset, friction at nut G,H.
+
+python scripts/scene_table.py [--tosses 200000] [--thin-tosses 1000000] [--json]
+"""
+
+import argparse
+import json
+import time
+
+import numpy as np
+from statsmodels.stats.proportion import proportion_confint
+
+from coin_env.physics import run_batch
+from coin_env.scenes import PRESETS, Floor, Rules, Scene, simulate_scene
+
+
+def _rate(fn, n, repeats=3):
+    fn()                                    # compile / load the specialisation first
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return n / float(np.median(times))
+
+
+def _row(name, res):
+    n, k = res.outcomes.shape[0], int(res.edge.sum())
+    lo, hi = proportion_confint(k, n, method="wilson")
+    return {"scene": name, "tosses": n, "edges": k, "p_edge": k / n, "ci95": [float(lo), float(hi)],
+            "truncated": int(res.truncated.sum()), "events_per_toss": float(res.events.mean())}
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--tosses", type=int, default=200_000)
+    p.add_argument("--thin-tosses", type=int, default=1_000_000, help="tosses for presets with beta < 0.1")
+    p.add_argument("--speed-tosses", type=int, default=200_000)
+    p.add_argument("--json", action="store_true")
+    args = p.parse_args(argv)
+
+    paper, nb = Scene.load("nickel"), args.speed_tosses
+    theta = paper.draw_theta(nb, np.random.default_rng(0))
+    variants = {
+        "paper scene, raw run_batch": lambda: run_batch(paper.coin(), theta, paper.z_drop),
+        "paper scene, simulate_scene": lambda: simulate_scene(paper, nb, 0),
+        "friction mu = 0.3": lambda: simulate_scene(paper.replace(floor=Floor(0.4, mu=0.3)), nb, 0),
+        "gamma(v) power law, p = 0.1": lambda: simulate_scene(paper.replace(floor=Floor(
+            {"law": "power", "gamma0": 0.4, "v_ref": 1.0, "exponent": 0.1})), nb, 0),
+        "rest rule": lambda: simulate_scene(paper.replace(rules=Rules(stop="rest")), nb, 0),
+    }
+    speed = {name: _rate(fn, nb) for name, fn in variants.items()}
+    presets = []
+    for name in PRESETS:
+        s = Scene.load(name)
+        presets.append(_row(name, simulate_scene(s, args.thin_tosses if s.body.tip_angle < 0.1
+                                                 else args.tosses, 1)))
+    gh = Scene.load("nut-GH")
+    friction = [dict(_row(f"nut-GH mu={mu}", simulate_scene(gh.replace(floor=Floor(0.4, mu=mu)),
+                                                            args.tosses, 2)), mu=mu)
+                for mu in (0.0, 0.1, 0.3)]
+    out = {"speed": speed, "presets": presets, "friction": friction}
+    if args.json:
+        print(json.dumps(out))
+        return
+    for name, r in speed.items():
+        print(f"{name:<32} {r:10.4g} tosses/s")
+    for r in presets + friction:
+        lo, hi = r["ci95"]
+        print(f"{r['scene']:<18} {r['tosses']:>9} {r['edges']:>7} {r['p_edge']:.4g} [{lo:.4g}, {hi:.4g}]"
+              f"  truncated {r['truncated']}")
+
+
+if __name__ == "__main__":
+    main()
