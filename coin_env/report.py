@@ -279,6 +279,21 @@ def _nickel_context(rep, zs) -> str:
     return "".join(out)
 
 
+def _extrapolation_verdict(gl, nk) -> str:
+    """The best GLM's nickel against the paper's 1 in 6000 and against the direct estimate."""
+    best = gl.best(ex.NICKEL.beta)
+    claim = 1 / 6000
+    paper_in = best["lo"] <= claim <= best["hi"]
+    overlap = best["lo"] <= nk.ci_hi and nk.ci_lo <= best["hi"]
+    return (f"The best model by AIC, {best['model']}, extrapolates the nickel to {_g(best['p'])} "
+            f"[{_g(best['lo'])}, {_g(best['hi'])}] = {_one_in(best['p'])}: the paper's \"1 in 6000\" is "
+            f"{'**inside**' if paper_in else '**outside**'} this extrapolation's interval, and the interval "
+            f"{'overlaps' if overlap else '**does not overlap**'} the direct estimate {_g(nk.p)} {_ci(nk)} "
+            f"= {_one_in(nk.p)}. Extrapolating from thick coins, the paper's own route, "
+            f"{'reproduces' if paper_in else 'does not reproduce'} its number; simulating the nickel "
+            f"directly gives {'more' if nk.p > best['p'] else 'fewer'} edge landings.")
+
+
 def _edge_note(g) -> str:
     notes = []
     if g.gamma_lo <= float(np.min(g.gamma_grid)) + 1e-9:
@@ -357,6 +372,8 @@ def render_markdown(rep: ReproductionReport, custom_budget: bool = False) -> str
            f"**outside** our interval: at Z_d = {z:g} this model gives "
            f"{'more' if nk.p > 1 / 6000 else 'fewer'} edge landings, ratio {nk.p * 6000:.2f} to the claim.")
         + nickel_extra)
+    add("- **The paper's route to the nickel** (a logistic fit through thick coins, extrapolated): "
+        + _extrapolation_verdict(rep.glm, nk))
     zd_text = _zdrop_verdict(zs, drift, j_used)
     add(f"- **Drop height**: {zd_text['summary']} See the Z_d section.")
     add(f"- **Fig. 3 toss** (β = 0.4, γ = 0.8, Z_d = 4, θ_d = 1.489): ends **{rep.fig3['outcome']}** after "
@@ -451,12 +468,9 @@ def render_markdown(rep: ReproductionReport, custom_budget: bool = False) -> str
     for i, f in enumerate(gl.fits):
         add(f"| {f.name}{'' if f.converged else ' (not converged)'} | {f.aic:.1f} | {f.deviance:.2f} | "
             + " | ".join(f"{_g(r[i]['p'])} [{_g(r[i]['lo'])}, {_g(r[i]['hi'])}]" for r in gl.rows) + " |")
-    best = gl.best(ex.NICKEL.beta)
-    add(f"\nThe best model by AIC, {best['model']}, extrapolates the nickel to {_g(best['p'])} "
-        f"[{_g(best['lo'])}, {_g(best['hi'])}] = {_one_in(best['p'])}; the direct estimate above is "
-        f"{_g(nk.p)} {_ci(nk)}. Models linear in β instead of log β miss the thin-coin curvature and "
-        "are rejected by AIC; their extrapolations show how much the paper's \"1 in 6000\" depends on the "
-        "curve drawn through Fig. 5.\n")
+    add("\n" + _extrapolation_verdict(gl, nk) + " Models linear in β instead of log β miss the thin-coin "
+        "curvature and are rejected by AIC; the spread of the models shows how much an extrapolated "
+        "nickel depends on the curve drawn through Fig. 5.\n")
 
     # --- Z_d ---
     add("## Choice of the drop height Z_d\n")
