@@ -151,7 +151,7 @@ def is_fixed(state, counters, params, stop=0):
     is frictionless between impacts, so a coin lying still may glide for ever and
     E + Vx^2/2 < 1 might never be reached. Caveat: a later friction impulse can turn
     some of Vx^2/2 into rotation, so with friction E < 1 is not a proof that the
-    outcome is fixed (``coin_env/SCENES.md`` measures how often "rest" disagrees).
+    outcome is fixed (the README's Scenes section measures how often "rest" disagrees).
     """
     if stop == STOP_FIRST_IMPACT:
         return counters[C_EVENTS] > 0
