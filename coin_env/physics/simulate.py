@@ -49,10 +49,9 @@ class BatchResult:
                 for o in (Outcome.HEADS, Outcome.TAILS, Outcome.EDGE, Outcome.TRUNCATED)}
 
 
-def run_batch(coin: Coin, theta_drop, z_drop, v_drop=0.0, omega_drop=0.0,
-              numerics: Numerics = Numerics(), check: bool = True) -> BatchResult:
-    """Toss once per drop angle in ``theta_drop`` (shape (n,)); the other launch values
-    are scalars or (n,) arrays. ``check`` verifies every corner starts above the floor."""
+def _launch_arrays(coin: Coin, theta_drop, z_drop, v_drop, omega_drop, check: bool):
+    """Contiguous float64 launch arrays (z, v, theta, omega) of one length; with ``check``,
+    every corner must start above the floor."""
     theta = _as_float_array("theta", theta_drop)
     n = theta.shape[0]
     z = _as_float_array("z_drop", z_drop, n)
@@ -66,10 +65,21 @@ def run_batch(coin: Coin, theta_drop, z_drop, v_drop=0.0, omega_drop=0.0,
         if bad.size:
             i = bad[0]
             Launch(z[i], theta[i], v[i], om[i]).check(coin)
-    outcomes, counts, final = kernel.toss_batch(z, v, theta, om, pack(coin, numerics, with_time=False),
-                                                numerics.max_events)
+    return z, v, theta, om
+
+
+def _batch_result(outcomes, counts, final) -> BatchResult:
     return BatchResult(outcomes, counts[:, 0], counts[:, 1], counts[:, 2], counts[:, 3], counts[:, 4],
                        final)
+
+
+def run_batch(coin: Coin, theta_drop, z_drop, v_drop=0.0, omega_drop=0.0,
+              numerics: Numerics = Numerics(), check: bool = True) -> BatchResult:
+    """Toss once per drop angle in ``theta_drop`` (shape (n,)); the other launch values
+    are scalars or (n,) arrays. ``check`` verifies every corner starts above the floor."""
+    z, v, theta, om = _launch_arrays(coin, theta_drop, z_drop, v_drop, omega_drop, check)
+    return _batch_result(*kernel.toss_batch(z, v, theta, om, pack(coin, numerics, with_time=False),
+                                            numerics.max_events))
 
 
 _FX_ENTRY: dict = {}
@@ -105,26 +115,12 @@ def run_batch_fx(coin: Coin, theta_drop, z_drop, v_drop=0.0, omega_drop=0.0,
     ``toss_batch_fx`` with flags 0), so outcomes equal ``run_batch``'s bit for bit.
     Values are trusted; ``coin_env.scenes`` validates them.
     """
-    theta = _as_float_array("theta", theta_drop)
-    n = theta.shape[0]
-    z = _as_float_array("z_drop", z_drop, n)
-    v = _as_float_array("v_drop", v_drop, n)
-    om = _as_float_array("omega_drop", omega_drop, n)
-    if not (z.shape == v.shape == om.shape == theta.shape):
-        raise ValueError("launch arrays must have the same length")
-    if check and n:
-        depth = np.maximum(np.abs(np.sin(theta + coin.beta)), np.abs(np.sin(theta - coin.beta)))
-        bad = np.flatnonzero(~(z > depth))
-        if bad.size:
-            i = bad[0]
-            Launch(z[i], theta[i], v[i], om[i]).check(coin)
+    z, v, theta, om = _launch_arrays(coin, theta_drop, z_drop, v_drop, omega_drop, check)
     params = pack(coin, numerics, with_time=False, mu=mu, v_ref=v_ref, exponent=exponent,
                   rest_tol=rest_tol)
     args = (z, v, theta, om, params, numerics.max_events)
     fn = _fx_entry(kernel.toss_batch_fx, args, (stop, law, friction, cusp))
-    outcomes, counts, final = fn(*args, stop, law, friction, cusp)
-    return BatchResult(outcomes, counts[:, 0], counts[:, 1], counts[:, 2], counts[:, 3], counts[:, 4],
-                       final)
+    return _batch_result(*fn(*args, stop, law, friction, cusp))
 
 
 @dataclass(frozen=True)
@@ -177,23 +173,19 @@ class Trajectory:
                    "corner": int(self.corner[i]), "energy": self.energy[i]}
 
 
-def new_state(launch: Launch):
-    """Fresh kernel state and counters for a launch (used by the trace and the env)."""
-    state = np.empty(N_STATE)
+def new_state(launch: Launch, friction: int = 0):
+    """Fresh kernel state and counters for a launch (used by the trace and the env); with
+    friction the state carries the horizontal velocity Vx (starting at 0)."""
+    state = np.zeros(N_STATE_FRICTION if friction else N_STATE)
     counters = np.zeros(N_COUNTERS, np.int64)
     kernel.init_state(state, counters, launch.z_drop, launch.v_drop, launch.theta_drop,
                       launch.omega_drop)
     return state, counters
 
 
-def trajectory(coin: Coin, launch: Launch, numerics: Numerics = Numerics()) -> Trajectory:
-    """Run one toss through ``kernel.toss`` with a full trace."""
-    launch.check(coin)
-    state, counters = new_state(launch)
-    log = np.empty((numerics.max_events + 2, kernel.N_LOG))
-    code, rows = kernel.toss(state, counters, pack(coin, numerics), numerics.max_events, log)
-    log = log[:rows]
+def _trajectory(coin: Coin, launch: Launch, code, rows, log, counters) -> Trajectory:
     from .params import C_CUSPS, C_IMPACTS, C_ITERATIONS, C_LIFTOFFS, C_SLIDES
+    log = log[:rows]
     return Trajectory(
         coin=coin, launch=launch, outcome=Outcome(int(code)),
         time=log[:, kernel.L_T].copy(), z=log[:, kernel.L_Z].copy(), v=log[:, kernel.L_V].copy(),
@@ -205,6 +197,15 @@ def trajectory(coin: Coin, launch: Launch, numerics: Numerics = Numerics()) -> T
         iterations=int(counters[C_ITERATIONS]))
 
 
+def trajectory(coin: Coin, launch: Launch, numerics: Numerics = Numerics()) -> Trajectory:
+    """Run one toss through ``kernel.toss`` with a full trace."""
+    launch.check(coin)
+    state, counters = new_state(launch)
+    log = np.empty((numerics.max_events + 2, kernel.N_LOG))
+    code, rows = kernel.toss(state, counters, pack(coin, numerics), numerics.max_events, log)
+    return _trajectory(coin, launch, code, rows, log, counters)
+
+
 def trajectory_fx(coin: Coin, launch: Launch, numerics: Numerics = Numerics(), *, stop: int = 0,
                   law: int = 0, friction: int = 0, cusp: int = 0, mu: float = 0.0,
                   v_ref: float = 1.0, exponent: float = 0.0, rest_tol: float = 1e-9):
@@ -213,25 +214,11 @@ def trajectory_fx(coin: Coin, launch: Launch, numerics: Numerics = Numerics(), *
     Returns ``(Trajectory, vx)``: ``vx`` is the final horizontal velocity (0.0
     without friction). With friction the trace's energy column is E + Vx^2/2.
     """
-    from .params import C_CUSPS, C_IMPACTS, C_ITERATIONS, C_LIFTOFFS, C_SLIDES
     launch.check(coin)
-    state = np.zeros(N_STATE_FRICTION if friction else N_STATE)
-    counters = np.zeros(N_COUNTERS, np.int64)
-    kernel.init_state(state, counters, launch.z_drop, launch.v_drop, launch.theta_drop,
-                      launch.omega_drop)
+    state, counters = new_state(launch, friction)
     log = np.empty((numerics.max_events + 2, kernel.N_LOG))
     params = pack(coin, numerics, mu=mu, v_ref=v_ref, exponent=exponent, rest_tol=rest_tol)
     args = (state, counters, params, numerics.max_events, log)
     fn = _fx_entry(kernel.toss_fx, args, (stop, law, friction, cusp))
     code, rows = fn(*args, stop, law, friction, cusp)
-    log = log[:rows]
-    tr = Trajectory(
-        coin=coin, launch=launch, outcome=Outcome(int(code)),
-        time=log[:, kernel.L_T].copy(), z=log[:, kernel.L_Z].copy(), v=log[:, kernel.L_V].copy(),
-        theta=log[:, kernel.L_THETA].copy(), omega=log[:, kernel.L_OMEGA].copy(),
-        event=log[:, kernel.L_EVENT].astype(np.int8), corner=log[:, kernel.L_CORNER].astype(np.int8),
-        energy=log[:, kernel.L_ENERGY].copy(),
-        impacts=int(counters[C_IMPACTS]), slides=int(counters[C_SLIDES]),
-        liftoffs=int(counters[C_LIFTOFFS]), cusps=int(counters[C_CUSPS]),
-        iterations=int(counters[C_ITERATIONS]))
-    return tr, (float(state[S_VX]) if friction else 0.0)
+    return _trajectory(coin, launch, code, rows, log, counters), (float(state[S_VX]) if friction else 0.0)
