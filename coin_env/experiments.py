@@ -301,20 +301,29 @@ def _arrays_to_lists(obj) -> dict:
     return out
 
 
-def _grid(betas, gammas, z_drop, tosses, seed, k, numerics, progress):
-    betas = np.asarray(betas, dtype=float).reshape(-1)
-    gammas = np.asarray(gammas, dtype=float).reshape(-1)
-    shape = (gammas.size, betas.size)
-    seeds = np.array(child_seeds(seed, gammas.size * betas.size), dtype=np.int64).reshape(shape)
+def _sweep(rows, cols, point, tosses, seed, k, numerics, progress):
+    """``pe_point`` over a rows x cols grid; ``point(row, col) -> (beta, gamma, z_drop)``.
+    Point (i, j) uses seed ``child_seeds(seed, n)[i*n_cols + j]``. Returns
+    (seeds, edges, truncated, p, ci_lo, ci_hi), each of shape (n_rows, n_cols)."""
+    shape = (len(rows), len(cols))
+    seeds = np.array(child_seeds(seed, shape[0] * shape[1]), dtype=np.int64).reshape(shape)
     edges = np.zeros(shape, np.int64)
     trunc = np.zeros(shape, np.int64)
     lo = np.zeros(shape)
     hi = np.zeros(shape)
-    for i, g in enumerate(gammas):
-        for j, b in enumerate(betas):
-            est = pe_point(b, g, z_drop, tosses, int(seeds[i, j]), k, numerics, progress=progress)
+    for i, r in enumerate(rows):
+        for j, c in enumerate(cols):
+            beta, gamma, z = point(r, c)
+            est = pe_point(beta, gamma, z, tosses, int(seeds[i, j]), k, numerics, progress=progress)
             edges[i, j], trunc[i, j], lo[i, j], hi[i, j] = est.edges, est.truncated, est.ci_lo, est.ci_hi
-    return betas, gammas, seeds, edges, trunc, edges / int(tosses), lo, hi
+    return seeds, edges, trunc, edges / int(tosses), lo, hi
+
+
+def _grid(betas, gammas, z_drop, tosses, seed, k, numerics, progress):
+    betas = np.asarray(betas, dtype=float).reshape(-1)
+    gammas = np.asarray(gammas, dtype=float).reshape(-1)
+    return (betas, gammas) + _sweep(gammas, betas, lambda g, b: (b, g, z_drop), tosses, seed, k, numerics,
+                                    progress)
 
 
 def pe_grid(betas, gammas, z_drop: float, tosses: int, seed: int, progress=None, k: float = K,
@@ -377,18 +386,10 @@ def pe_vs_zdrop(beta: float, gammas, z_drops, tosses: int, seed: int, progress=N
     """
     z_drops = np.asarray(z_drops, dtype=float).reshape(-1)
     gammas = np.asarray(gammas, dtype=float).reshape(-1)
-    shape = (gammas.size, z_drops.size)
-    seeds = np.array(child_seeds(seed, gammas.size * z_drops.size), dtype=np.int64).reshape(shape)
-    edges = np.zeros(shape, np.int64)
-    trunc = np.zeros(shape, np.int64)
-    lo = np.zeros(shape)
-    hi = np.zeros(shape)
-    for i, gam in enumerate(gammas):
-        for j, zd in enumerate(z_drops):
-            est = pe_point(beta, gam, zd, tosses, int(seeds[i, j]), k, numerics, progress=progress)
-            edges[i, j], trunc[i, j], lo[i, j], hi[i, j] = est.edges, est.truncated, est.ci_lo, est.ci_hi
+    seeds, edges, trunc, p, lo, hi = _sweep(gammas, z_drops, lambda g, z: (beta, g, z), tosses, seed, k,
+                                            numerics, progress)
     return ZDropSweep(float(beta), gammas, z_drops, int(tosses), int(seed), float(k), seeds, edges, trunc,
-                      edges / int(tosses), lo, hi)
+                      p, lo, hi)
 
 
 # --- basins of attraction in theta_d -----------------------------------------------------
