@@ -136,25 +136,29 @@ def _estimate_json(est, counter) -> dict:
 
 
 def _cmd_estimate(args):
-    from .sampling import estimate
+    from .remote import checkpoint_from_args, executor_from_args, run_estimate
     scene = _scene(args)
     if args.method == "plain" and args.tosses is None:
         raise UsageError("tosses is required for --method plain (an integer >= 1)")
     total = args.tosses if args.method == "plain" else args.max_tosses
+    path, resume = checkpoint_from_args(args)
+    executor = executor_from_args(args)
     bar, progress = _progress_bar(args, total, args.method)
     try:
-        est, counter = estimate(scene, args.method, seed=args.seed, tosses=args.tosses,
-                                rel_precision=args.rel_precision, confidence=args.confidence,
-                                max_tosses=args.max_tosses, batch_size=args.batch_size,
-                                progress=progress, lam=args.lam, bins=args.bins, pilot=args.pilot)
+        est, counter, prov = run_estimate(
+            scene, args.method, seed=args.seed, executor=executor, checkpoint_path=path, resume=resume,
+            tosses=args.tosses, rel_precision=args.rel_precision, confidence=args.confidence,
+            max_tosses=args.max_tosses, batch_size=args.batch_size, progress=progress, lam=args.lam,
+            bins=args.bins, pilot=args.pilot)
     finally:
         if bar is not None:
             bar.close()
-    out = _estimate_json(est, counter)
+        executor.close()
+    out = dict(_estimate_json(est, counter), provenance=prov)
     lo, hi = out["ci"]
     text = (f"P_e = {est.p_edge:.6g}  {100 * est.confidence:g}% CI [{lo:.6g}, {hi:.6g}]  "
             f"({est.edges} edges in {est.tosses} tosses, {counter.truncated} truncated, "
-            f"{args.method}, stopped: {est.stopped}, {est.seconds:.2f} s)")
+            f"{args.method}, stopped: {est.stopped}, {est.seconds:.2f} s, {prov['executor']})")
     if est.edges:
         text += f"\n  = 1 in {1 / est.p_edge:.0f}"
     if est.method == "importance":
@@ -351,6 +355,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pilot", type=_positive_int("pilot"), default=1 << 15,
                    help="importance: pilot tosses per cross-entropy iteration")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    from .remote import add_executor_arguments
+    add_executor_arguments(p)
     p.set_defaults(func=_cmd_estimate)
 
     p = sub.add_parser("bench", help="kernel throughput (median of repeats, JIT excluded)")

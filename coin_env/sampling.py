@@ -78,22 +78,70 @@ def _edges(scene, theta, counter):
     return res.edge
 
 
-def scene_sampler(scene, counter=None):
+class SceneSampler:
     """A sampler ``sampler(n, rng) -> (n,) bool`` of a scene's edge landings, for ``stats``.
 
     theta_d comes from the scene's distribution, drawn with ``rng`` in chunks of
     ``BATCH``. Truncated tosses count as non-edge and are added to ``counter`` (a
-    ``TossCounter`` or a dict), with the tosses and edges.
+    ``TossCounter`` or a dict), with the tosses and edges. Picklable: an executor can
+    run ``draw`` on a worker and ``fold`` the counts back in the calling process.
     """
-    def sampler(n, rng):
+
+    def __init__(self, scene, counter=None):
+        self.scene = scene
+        self.counter = counter
+
+    def draw(self, n: int, rng: np.random.Generator):
+        """``(out, counts)``: the edge landings of n tosses and their counts (no side effect)."""
         n = int(n)
+        counts: dict = {}
         out = np.empty(n, dtype=bool)
         for start in range(0, n, BATCH):
             m = min(BATCH, n - start)
-            out[start:start + m] = _edges(scene, scene.draw_theta(m, rng), counter)
+            out[start:start + m] = _edges(self.scene, self.scene.draw_theta(m, rng), counts)
+        return out, counts
+
+    def fold(self, counts: dict) -> None:
+        """Add a batch's counts to ``counter``."""
+        _count(self.counter, counts.get("tosses", 0), counts.get("edges", 0), counts.get("truncated", 0))
+
+    def __call__(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        out, counts = self.draw(n, rng)
+        self.fold(counts)
         return out
 
-    return sampler
+
+class SceneIndicator:
+    """``simulate(theta) -> bool``: edge landings of the scene dropped at the angles theta.
+
+    The importance sampler's target is theta_d ~ U[0, pi/2]: the mirror theta -> pi - theta
+    swaps heads and tails and keeps edges, so it has the P_e of U[0, pi) — which needs a
+    uniform scene with omega_d = 0 (checked by ``estimate``). ``evaluate`` / ``fold`` carry
+    the counts back from a worker, as for ``SceneSampler``.
+    """
+
+    def __init__(self, scene, counter=None):
+        self.scene = scene
+        self.counter = counter
+
+    def evaluate(self, theta):
+        theta = np.ascontiguousarray(theta, dtype=np.float64)
+        counts: dict = {}
+        out = np.empty(theta.shape[0], dtype=bool)
+        for start in range(0, theta.shape[0], BATCH):
+            out[start:start + BATCH] = _edges(self.scene, theta[start:start + BATCH], counts)
+        return out, counts
+
+    fold = SceneSampler.fold
+
+    def __call__(self, theta):
+        out, counts = self.evaluate(theta)
+        self.fold(counts)
+        return out
+
+
+scene_sampler = SceneSampler
+scene_indicator = SceneIndicator
 
 
 def edge_sampler(coin: Coin, z_drop: float, numerics: Numerics = Numerics(), counter=None):
@@ -110,27 +158,10 @@ def edge_sampler(coin: Coin, z_drop: float, numerics: Numerics = Numerics(), cou
     return scene_sampler(paper_scene(coin, z_drop, numerics), counter)
 
 
-def scene_indicator(scene, counter=None):
-    """``simulate(theta) -> bool``: edge landings of the scene dropped at the angles theta.
-
-    The importance sampler's target is theta_d ~ U[0, pi/2]: the mirror theta -> pi - theta
-    swaps heads and tails and keeps edges, so it has the P_e of U[0, pi) — which needs a
-    uniform scene with omega_d = 0 (checked by ``estimate``).
-    """
-    def simulate(theta):
-        theta = np.ascontiguousarray(theta, dtype=np.float64)
-        out = np.empty(theta.shape[0], dtype=bool)
-        for start in range(0, theta.shape[0], BATCH):
-            out[start:start + BATCH] = _edges(scene, theta[start:start + BATCH], counter)
-        return out
-
-    return simulate
-
-
 def estimate(scene, method: str = "plain", *, seed: int, tosses: int | None = None,
              rel_precision: float = 0.05, confidence: float = 0.95, max_tosses: int = 10**9,
              batch_size: int | None = None, progress=None, lam: float = 0.5, bins: int = 64,
-             pilot: int = 1 << 15, pilot_iterations: int = 3):
+             pilot: int = 1 << 15, pilot_iterations: int = 3, executor=None, checkpoint=None):
     """P_e of a scene by one of ``METHODS``; returns ``(stats.Estimate, TossCounter)``.
 
     plain
@@ -151,6 +182,8 @@ def estimate(scene, method: str = "plain", *, seed: int, tosses: int | None = No
         CPU-second, the pilot included (plain cost measured on ``pilot`` uniform
         tosses, seed ``[seed, 3]``).
 
+    ``executor`` (``stats.executors``) runs the seeded batches elsewhere and ``checkpoint``
+    (``stats.checkpoint.Checkpoint``) records and replays them; neither changes the answer.
     ``batch_size`` defaults to ``BATCH_SIZES[method]``. ``progress(tosses, edges, p_hat, ci)``
     is called after each batch. Truncated tosses count as non-edge; the counter reports them.
     """
@@ -160,38 +193,40 @@ def estimate(scene, method: str = "plain", *, seed: int, tosses: int | None = No
     if batch_size is None:
         batch_size = BATCH_SIZES[method]
     counter = TossCounter()
+    kw = {k: v for k, v in (("executor", executor), ("checkpoint", checkpoint)) if v is not None}
     if method == "plain":
         if tosses is None:
             raise ValueError("tosses is required for method 'plain'")
         est = sequential.fixed_n(scene_sampler(scene, counter), seed=seed, tosses=tosses,
                             confidence=confidence, method="beta", batch_size=batch_size,
-                            progress=progress)
+                            progress=progress, **kw)
     elif method == "sequential":
         est = sequential.confidence_sequence(scene_sampler(scene, counter), seed=seed,
                                         rel_precision=rel_precision, confidence=confidence,
-                                        max_tosses=max_tosses, batch_size=batch_size, progress=progress)
+                                        max_tosses=max_tosses, batch_size=batch_size, progress=progress,
+                                        **kw)
     elif method == "inverse":
         r = sequential.edges_for_precision(rel_precision, confidence)
         est = sequential.inverse_binomial(scene_sampler(scene, counter), seed=seed, edges=r,
                                      confidence=confidence, max_tosses=max_tosses,
-                                     batch_size=batch_size, progress=progress)
+                                     batch_size=batch_size, progress=progress, **kw)
     else:
         est = _importance(scene, counter, seed=seed, rel_precision=rel_precision,
                           confidence=confidence, max_tosses=max_tosses, batch_size=batch_size,
                           progress=progress, lam=lam, bins=bins, pilot=pilot,
-                          pilot_iterations=pilot_iterations)
+                          pilot_iterations=pilot_iterations, **kw)
     return est, counter
 
 
 def _importance(scene, counter, *, seed, rel_precision, confidence, max_tosses, batch_size, progress,
-                lam, bins, pilot, pilot_iterations):
+                lam, bins, pilot, pilot_iterations, **kw):
     import dataclasses
 
     from stats import importance
     if scene.launch.theta.kind != "uniform" or scene.launch.omega_drop != 0.0:
         raise ValueError("method 'importance' folds theta_d onto [0, pi/2] by the mirror symmetry; "
                          "it needs a uniform theta_d and omega_drop = 0")
-    simulate = scene_indicator(scene, counter)
+    simulate = SceneIndicator(scene, counter)
     cpu0 = time.process_time()
     proposal = importance.cross_entropy_fit(simulate, lo=0.0, hi=0.5 * math.pi, bins=bins, pilot=pilot,
                                        iterations=pilot_iterations, lam=lam, seed=[seed, 1])
@@ -199,11 +234,12 @@ def _importance(scene, counter, *, seed, rel_precision, confidence, max_tosses, 
     pilot_tosses = counter.tosses
     cpu0 = time.process_time()
     plain_rng = np.random.default_rng([seed, 3])
-    scene_indicator(scene)(plain_rng.uniform(0.0, 0.5 * math.pi, pilot))
+    SceneIndicator(scene)(plain_rng.uniform(0.0, 0.5 * math.pi, pilot))
     plain_cpu_per_toss = (time.process_time() - cpu0) / pilot
     est = importance.importance_sequential(simulate, proposal, seed=[seed, 2], rel_precision=rel_precision,
                                       confidence=confidence, max_tosses=max_tosses,
-                                      batch_size=batch_size, progress=progress)
+                                      batch_size=batch_size, progress=progress, **kw)
+    # with remote workers this process's CPU time misses the workers' (extra["cpu_seconds"])
     cpu_is = est.extra["cpu_seconds"] + pilot_cpu
     per_second = None
     if est.variance_reduction is not None:

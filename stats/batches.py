@@ -78,7 +78,8 @@ def batch_rng(seed: Any, index: int) -> np.random.Generator:
 
 
 def iter_batches(
-    sampler: Sampler, seed: Any, batch_size: int, max_tosses: int
+    sampler: Sampler, seed: Any, batch_size: int, max_tosses: int, *,
+    executor: Any = None, checkpoint: Any = None,
 ) -> Iterator[tuple[int, np.ndarray]]:
     """Run ``sampler`` batch by batch until ``max_tosses`` draws.
 
@@ -94,6 +95,12 @@ def iter_batches(
         Draws per batch (see :func:`batch_sizes`).
     max_tosses : int
         Total budget of draws.
+    executor : stats.executors.Executor, optional
+        Where the batches run (in order, bounded look-ahead); None draws
+        them here, one by one, as before. Same output either way.
+    checkpoint : stats.checkpoint.Checkpoint, optional
+        Stored batches (``checkpoint.records``) are replayed first, then each
+        new batch is appended as it is yielded.
 
     Yields
     ------
@@ -106,10 +113,14 @@ def iter_batches(
     ------
     ValueError
         If ``seed`` is None, the sizes are invalid, or the sampler returns
-        an array of the wrong shape.
+        an array of the wrong shape, or a checkpoint record does not match
+        the schedule.
     """
     if seed is None:
         raise ValueError("seed must be given (an int or a sequence of ints), got None")
+    if executor is not None or checkpoint is not None:
+        yield from _iter_executed(sampler, seed, batch_size, max_tosses, executor, checkpoint)
+        return
     root = np.random.SeedSequence(seed)
     for index, n in enumerate(batch_sizes(batch_size, max_tosses)):
         # spawn(1) advances the root's child counter: child i == spawn(k)[i]
@@ -120,3 +131,41 @@ def iter_batches(
                 f"sampler returned shape {out.shape} for n={n}; expected ({n}, ...)"
             )
         yield index, out
+
+
+def _check_shape(out: np.ndarray, n: int) -> None:
+    if out.shape[:1] != (n,):
+        raise ValueError(f"sampler returned shape {out.shape} for n={n}; expected ({n}, ...)")
+
+
+def _iter_executed(sampler, seed, batch_size, max_tosses, executor, checkpoint):
+    """``iter_batches`` through an executor and/or a checkpoint (same batches, same order)."""
+    import contextlib
+
+    from stats.checkpoint import decode_batch, seed_json
+    from stats.executors import InProcess, run_batch
+
+    fold = getattr(sampler, "fold", None)
+    sizes = batch_sizes(batch_size, max_tosses)
+    done = 0
+    if checkpoint is not None:
+        want_seed = seed_json(seed)
+        for rec, n in zip(checkpoint.records, sizes):
+            if rec["index"] != done or rec["n"] != n or rec["seed"] != want_seed:
+                raise ValueError(f"checkpoint record {rec['index']} (n={rec['n']}, seed={rec['seed']!r}) "
+                                 f"does not match batch {done} (n={n}, seed={want_seed!r}) of this run")
+            out = decode_batch(rec)
+            if fold is not None and rec.get("counts") is not None:
+                fold(rec["counts"])
+            yield done, out
+            done += 1
+    tasks = ((sampler, seed, index, n) for index, n in enumerate(sizes, start=done))
+    results = (executor or InProcess()).map(run_batch, tasks)
+    with contextlib.closing(results):
+        for res in results:
+            _check_shape(res.out, res.n)
+            if fold is not None and res.counts is not None:
+                fold(res.counts)
+            if checkpoint is not None:
+                checkpoint.append(res.index, seed, res.out, res.counts, res.seconds)
+            yield res.index, res.out

@@ -240,12 +240,44 @@ def cross_entropy_fit(
     return DefensiveMixture(lam, fitted if fitted is not None else uniform, lo, hi, info=info)
 
 
-def _is_sampler(simulate: Indicator, proposal: DefensiveMixture):
-    def sampler(n: int, rng: np.random.Generator) -> np.ndarray:
-        x = proposal.sample(n, rng)
-        return np.column_stack([proposal.weight(x), _hits(simulate, x)])
+class _ISSampler:
+    """``sampler(n, rng) -> (n, 2)`` columns (weight, hit) of n proposal draws.
 
-    return sampler
+    A class, not a closure, so it pickles to a worker when ``simulate`` and
+    the proposal do. If ``simulate`` has ``evaluate(x) -> (hits, counts)``
+    and ``fold(counts)`` (a counting indicator), :meth:`draw` returns the
+    counts instead of adding them, for the executors (see ``stats.executors``).
+    """
+
+    def __init__(self, simulate: Indicator, proposal: DefensiveMixture):
+        self.simulate = simulate
+        self.proposal = proposal
+
+    def __call__(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        out, counts = self.draw(n, rng)
+        self.fold(counts)
+        return out
+
+    def draw(self, n: int, rng: np.random.Generator):
+        x = self.proposal.sample(n, rng)
+        counts = None
+        if hasattr(self.simulate, "evaluate") and hasattr(self.simulate, "fold"):
+            h, counts = self.simulate.evaluate(x)
+            h = np.asarray(h)
+            if h.shape != x.shape:
+                raise ValueError(f"simulate returned shape {h.shape} for x of shape {x.shape}")
+            h = h.astype(bool)
+        else:
+            h = _hits(self.simulate, x)
+        return np.column_stack([self.proposal.weight(x), h]), counts
+
+    def fold(self, counts) -> None:
+        if counts is not None:
+            self.simulate.fold(counts)
+
+
+def _is_sampler(simulate: Indicator, proposal: DefensiveMixture) -> _ISSampler:
+    return _ISSampler(simulate, proposal)
 
 
 def _ess(w: np.ndarray) -> float:
@@ -262,6 +294,8 @@ def importance_estimate(
     confidence: float = 0.95,
     batch_size: int = 2**16,
     progress: Callable | None = None,
+    executor: Any = None,
+    checkpoint: Any = None,
 ) -> Estimate:
     """Fixed-n importance-sampling estimate of P = E_p[hit].
 
@@ -293,6 +327,11 @@ def importance_estimate(
         Draws per batch.
     progress : callable, optional
         ``progress(tosses, edges, p_hat, ci)`` after each batch.
+    executor : stats.executors.Executor, optional
+        Where the batches run; None (default) draws them in this process.
+        The result is the same for every executor.
+    checkpoint : stats.checkpoint.Checkpoint, optional
+        Replay its stored batches, then append each new one.
 
     Returns
     -------
@@ -312,7 +351,8 @@ def importance_estimate(
     sw = sw2 = sy = sy2 = 0.0
     t = k = nb = 0
     wmax = 0.0
-    for index, out in iter_batches(_is_sampler(simulate, proposal), seed, batch_size, n):
+    for index, out in iter_batches(_is_sampler(simulate, proposal), seed, batch_size, n,
+                                   executor=executor, checkpoint=checkpoint):
         w, h = out[:, 0], out[:, 1].astype(bool)
         y = w * h
         sw += float(w.sum())
@@ -424,6 +464,8 @@ def importance_sequential(
     max_tosses: int = 10**8,
     batch_size: int = 2**14,
     progress: Callable | None = None,
+    executor: Any = None,
+    checkpoint: Any = None,
 ) -> Estimate:
     """Sequential importance sampling with an anytime-valid CS.
 
@@ -456,6 +498,11 @@ def importance_sequential(
         Draws per batch.
     progress : callable, optional
         ``progress(tosses, edges, p_hat, ci)`` after each batch.
+    executor : stats.executors.Executor, optional
+        Where the batches run; None (default) draws them in this process.
+        The result is the same for every executor.
+    checkpoint : stats.checkpoint.Checkpoint, optional
+        Replay its stored batches, then append each new one.
 
     Returns
     -------
@@ -478,7 +525,8 @@ def importance_sequential(
     t = k = nb = 0
     ci = (0.0, bound)
     stopped = "max_tosses"
-    for index, out in iter_batches(_is_sampler(simulate, proposal), seed, batch_size, max_tosses):
+    for index, out in iter_batches(_is_sampler(simulate, proposal), seed, batch_size, max_tosses,
+                                   executor=executor, checkpoint=checkpoint):
         w, h = out[:, 0], out[:, 1].astype(bool)
         y = w * h
         lo, hi = cs.update(np.minimum(y / bound, 1.0))

@@ -258,6 +258,8 @@ def confidence_sequence(
     batch_size: int = 2**16,
     prior: tuple[float, float] = DEFAULT_PRIOR,
     progress: Progress | None = None,
+    executor: Any = None,
+    checkpoint: Any = None,
 ) -> Estimate:
     """Sample until the anytime-valid beta-binomial CS is relatively narrow.
 
@@ -285,6 +287,11 @@ def confidence_sequence(
         Beta mixing prior (a, b); default :data:`DEFAULT_PRIOR` = (0.1, 1).
     progress : callable, optional
         ``progress(tosses, edges, p_hat, ci)`` after each batch.
+    executor : stats.executors.Executor, optional
+        Where the batches run; None (default) draws them in this process.
+        The result is the same for every executor.
+    checkpoint : stats.checkpoint.Checkpoint, optional
+        Replay its stored batches, then append each new one.
 
     Returns
     -------
@@ -304,7 +311,8 @@ def confidence_sequence(
     s = t = nb = 0
     ci = (0.0, 1.0)
     stopped = "max_tosses"
-    for index, out in iter_batches(sampler, seed, batch_size, max_tosses):
+    for index, out in iter_batches(sampler, seed, batch_size, max_tosses,
+                                     executor=executor, checkpoint=checkpoint):
         hits = as_hits(out)
         s += int(np.count_nonzero(hits))
         t += hits.size
@@ -334,6 +342,8 @@ def inverse_binomial(
     max_tosses: int = 10**9,
     batch_size: int = 2**16,
     progress: Progress | None = None,
+    executor: Any = None,
+    checkpoint: Any = None,
 ) -> Estimate:
     """Inverse binomial sampling: stop at exactly the r-th hit.
 
@@ -362,6 +372,11 @@ def inverse_binomial(
     progress : callable, optional
         ``progress(tosses, edges, p_hat, ci)`` after each batch, ci being the
         Clopper-Pearson interval so far.
+    executor : stats.executors.Executor, optional
+        Where the batches run; None (default) draws them in this process.
+        The result is the same for every executor.
+    checkpoint : stats.checkpoint.Checkpoint, optional
+        Replay its stored batches, then append each new one.
 
     Returns
     -------
@@ -379,7 +394,8 @@ def inverse_binomial(
     start = time.perf_counter()
     s = t = nb = 0
     stopped = "max_tosses"
-    for index, out in iter_batches(sampler, seed, batch_size, max_tosses):
+    for index, out in iter_batches(sampler, seed, batch_size, max_tosses,
+                                     executor=executor, checkpoint=checkpoint):
         hits = as_hits(out)
         nb = index + 1
         k = int(np.count_nonzero(hits))
@@ -418,6 +434,8 @@ def fixed_n(
     method: str = "beta",
     batch_size: int = 2**16,
     progress: Progress | None = None,
+    executor: Any = None,
+    checkpoint: Any = None,
 ) -> Estimate:
     """Plain Monte Carlo with a fixed number of draws.
 
@@ -438,6 +456,11 @@ def fixed_n(
         Draws per batch.
     progress : callable, optional
         ``progress(tosses, edges, p_hat, ci)`` after each batch.
+    executor : stats.executors.Executor, optional
+        Where the batches run; None (default) draws them in this process.
+        The result is the same for every executor.
+    checkpoint : stats.checkpoint.Checkpoint, optional
+        Replay its stored batches, then append each new one.
 
     Returns
     -------
@@ -457,7 +480,8 @@ def fixed_n(
     start = time.perf_counter()
     s = t = nb = 0
     ci = (0.0, 1.0)
-    for index, out in iter_batches(sampler, seed, batch_size, tosses):
+    for index, out in iter_batches(sampler, seed, batch_size, tosses,
+                                     executor=executor, checkpoint=checkpoint):
         hits = as_hits(out)
         s += int(np.count_nonzero(hits))
         t += hits.size
@@ -483,6 +507,8 @@ def naive_sequential(
     max_tosses: int = 10**9,
     batch_size: int = 2**16,
     progress: Progress | None = None,
+    executor: Any = None,
+    checkpoint: Any = None,
 ) -> Estimate:
     """INVALID design, for the coverage study only: optional stopping with a fixed-n interval.
 
@@ -510,6 +536,11 @@ def naive_sequential(
         Draws per batch (one look per batch).
     progress : callable, optional
         ``progress(tosses, edges, p_hat, ci)`` after each batch.
+    executor : stats.executors.Executor, optional
+        Where the batches run; None (default) draws them in this process.
+        The result is the same for every executor.
+    checkpoint : stats.checkpoint.Checkpoint, optional
+        Replay its stored batches, then append each new one.
 
     Returns
     -------
@@ -528,7 +559,8 @@ def naive_sequential(
     s = t = nb = 0
     ci = (0.0, 1.0)
     stopped = "max_tosses"
-    for index, out in iter_batches(sampler, seed, batch_size, max_tosses):
+    for index, out in iter_batches(sampler, seed, batch_size, max_tosses,
+                                     executor=executor, checkpoint=checkpoint):
         hits = as_hits(out)
         s += int(np.count_nonzero(hits))
         t += hits.size

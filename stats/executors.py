@@ -1,0 +1,300 @@
+"""Where the seeded batches run: in process, on local processes or on Dask.
+
+A task is one seeded batch, :func:`run_batch` ``(sampler, seed, index, n)``,
+drawn with :func:`stats.batches.batch_rng` ``(seed, index)``; its output is a
+function of ``(sampler, seed, index, n)`` only. An executor maps tasks over
+batch indices and yields the results **in index order**, with at most
+``max_in_flight`` tasks submitted ahead, so a stopping rule that reads the
+completed prefix gets bit-identical answers whatever the executor, the worker
+count or the completion order, and stops early (outstanding tasks are
+cancelled when the iterator is closed).
+
+Samplers sent to workers must be picklable (a module-level function or an
+object with ``__call__``; not a closure). A sampler may also report counts:
+``sampler.draw(n, rng) -> (out, counts)`` computes without side effects and
+``sampler.fold(counts)`` adds the counts in the caller's process, in index
+order, only for batches the stopping rule consumed.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from stats.batches import batch_rng
+
+#: environment set in worker processes: one compute thread per worker (the
+#: workers are the parallelism; numba / BLAS threads would oversubscribe)
+WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+              "MKL_NUM_THREADS": "1"}
+
+DASK_MISSING = "Dask is not installed; install the extra: pip install '.[dask]'"
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Output of one seeded batch.
+
+    Attributes
+    ----------
+    index : int
+        Batch index.
+    n : int
+        Draws in the batch.
+    out : numpy.ndarray, shape (n, ...)
+        The sampler's output.
+    counts : dict or None
+        What ``sampler.draw`` reported (e.g. truncated tosses), else None.
+    seconds : float
+        Wall-clock seconds the worker spent on the batch.
+    """
+
+    index: int
+    n: int
+    out: np.ndarray
+    counts: dict | None
+    seconds: float
+
+
+def run_batch(sampler: Callable, seed: Any, index: int, n: int) -> BatchResult:
+    """Batch ``index`` of ``n`` draws with ``batch_rng(seed, index)`` (the task every executor runs).
+
+    Parameters
+    ----------
+    sampler : callable
+        ``sampler(n, rng) -> array (n, ...)``, or an object with
+        ``draw(n, rng) -> (out, counts)``.
+    seed : int or sequence of int
+        Root seed of the run.
+    index : int
+        Batch index, >= 0.
+    n : int
+        Draws, >= 1.
+
+    Returns
+    -------
+    BatchResult
+    """
+    start = time.perf_counter()
+    rng = batch_rng(seed, index)
+    draw = getattr(sampler, "draw", None)
+    if draw is not None:
+        out, counts = draw(int(n), rng)
+    else:
+        out, counts = sampler(int(n), rng), None
+    return BatchResult(int(index), int(n), np.asarray(out), counts, time.perf_counter() - start)
+
+
+def _set_worker_env() -> None:
+    for key, value in WORKER_ENV.items():
+        os.environ[key] = value
+
+
+def _check_workers(workers: Any) -> int:
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    return int(workers)
+
+
+class Executor:
+    """Base: ordered, bounded map of a picklable function over argument tuples."""
+
+    kind = "base"
+    workers = 1
+
+    def __init__(self, max_in_flight: int | None = None):
+        if max_in_flight is None:
+            max_in_flight = 2 * self.workers
+        self.max_in_flight = _check_workers(max_in_flight)
+
+    # subclasses: _submit(fn, args) -> future, _result(future), _cancel(futures)
+    def map(self, fn: Callable, tasks: Iterable[tuple]) -> Iterator[Any]:
+        """Yield ``fn(*args)`` for each ``args`` of ``tasks``, in order.
+
+        At most ``max_in_flight`` tasks are submitted ahead of the one being
+        waited for; ``tasks`` is consumed lazily. Closing the iterator (or
+        breaking out of a loop over it) cancels the outstanding tasks.
+
+        Parameters
+        ----------
+        fn : callable
+            Picklable function.
+        tasks : iterable of tuple
+            Positional arguments, one tuple per task.
+
+        Yields
+        ------
+        object
+            The results, in the order of ``tasks``.
+        """
+        tasks = iter(tasks)
+        pending: deque = deque()
+        try:
+            while True:
+                while len(pending) < self.max_in_flight:
+                    args = next(tasks, None)
+                    if args is None:
+                        break
+                    pending.append(self._submit(fn, args))
+                if not pending:
+                    return
+                yield self._result(pending.popleft())
+        finally:
+            if pending:
+                self._cancel(list(pending))
+
+    def describe(self) -> dict:
+        """JSON-friendly description (kind, workers, max_in_flight) for provenance."""
+        return {"kind": self.kind, "workers": self.workers, "max_in_flight": self.max_in_flight}
+
+    def close(self) -> None:
+        """Release the workers (no-op in process)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class InProcess(Executor):
+    """Run each task in the calling process when its result is needed (no look-ahead)."""
+
+    kind = "inprocess"
+
+    def __init__(self):
+        super().__init__(max_in_flight=1)
+
+    def map(self, fn, tasks):
+        for args in tasks:
+            yield fn(*args)
+
+
+class Processes(Executor):
+    """Local worker processes (``ProcessPoolExecutor``, spawn start method).
+
+    Parameters
+    ----------
+    workers : int
+        Worker processes, >= 1; each runs one compute thread (:data:`WORKER_ENV`).
+    max_in_flight : int, optional
+        Tasks submitted ahead; default ``2 * workers``.
+    """
+
+    kind = "processes"
+
+    def __init__(self, workers: int = 2, max_in_flight: int | None = None):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.workers = _check_workers(workers)
+        super().__init__(max_in_flight)
+        self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                         initializer=_set_worker_env)
+
+    def _submit(self, fn, args):
+        return self._pool.submit(fn, *args)
+
+    def _result(self, future):
+        return future.result()
+
+    def _cancel(self, futures):
+        for f in futures:
+            f.cancel()
+
+    def close(self):
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor(Executor):
+    """Tasks on a Dask distributed cluster.
+
+    Parameters
+    ----------
+    address : str or None
+        ``"tcp://host:port"`` of a running scheduler; ``"local"`` or None
+        starts a ``LocalCluster(n_workers=workers, threads_per_worker=1,
+        processes=True)`` without dashboard, closed by :meth:`close`.
+    workers : int, optional
+        Workers of the local cluster (default 2). For a remote scheduler,
+        the number of workers it has (read from the scheduler when None);
+        it sets the default ``max_in_flight``.
+    max_in_flight : int, optional
+        Tasks submitted ahead; default ``2 * workers``.
+    quiet : bool
+        Silence the cluster's logs (default True).
+
+    Raises
+    ------
+    ImportError
+        If ``dask.distributed`` is not installed.
+    """
+
+    kind = "dask"
+
+    def __init__(self, address: str | None = None, workers: int | None = None,
+                 max_in_flight: int | None = None, quiet: bool = True):
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError as err:
+            raise ImportError(DASK_MISSING) from err
+        import logging
+
+        self._cluster = None
+        self.address = address or "local"
+        if self.address == "local":
+            self.workers = _check_workers(2 if workers is None else workers)
+            self._cluster = LocalCluster(
+                n_workers=self.workers, threads_per_worker=1, processes=True,
+                dashboard_address=None, silence_logs=logging.ERROR if quiet else logging.INFO,
+                env=dict(WORKER_ENV),
+            )
+            self._client = Client(self._cluster, set_as_default=False)
+        else:
+            self._client = Client(self.address, set_as_default=False)
+            if workers is None:
+                workers = max(1, len(self._client.scheduler_info().get("workers", {})))
+            self.workers = _check_workers(workers)
+        super().__init__(max_in_flight)
+
+    def _submit(self, fn, args):
+        # pure=False: no tokenising of the sampler; every batch is its own task
+        return self._client.submit(fn, *args, pure=False)
+
+    def _result(self, future):
+        return future.result()
+
+    def _cancel(self, futures):
+        self._client.cancel(futures)
+
+    def describe(self) -> dict:
+        return {**super().describe(), "address": self.address}
+
+    def close(self):
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def make_executor(kind: str = "inprocess", *, workers: int | None = None,
+                  address: str | None = None, max_in_flight: int | None = None) -> Executor:
+    """Executor by name: ``"inprocess"``, ``"processes"`` or ``"dask"``.
+
+    Raises
+    ------
+    ValueError
+        On an unknown ``kind``.
+    """
+    if kind == "inprocess":
+        return InProcess()
+    if kind == "processes":
+        return Processes(2 if workers is None else workers, max_in_flight)
+    if kind == "dask":
+        return DaskExecutor(address, workers, max_in_flight)
+    raise ValueError(f"executor must be 'inprocess', 'processes' or 'dask', got {kind!r}")
