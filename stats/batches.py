@@ -126,10 +126,7 @@ def iter_batches(
         # spawn(1) advances the root's child counter: child i == spawn(k)[i]
         (child,) = root.spawn(1)
         out = np.asarray(sampler(n, np.random.default_rng(child)))
-        if out.shape[:1] != (n,):
-            raise ValueError(
-                f"sampler returned shape {out.shape} for n={n}; expected ({n}, ...)"
-            )
+        _check_shape(out, n)
         yield index, out
 
 

@@ -5,7 +5,6 @@ Counts only: ``edges[i]`` hits out of ``tosses[i]`` at covariate ``beta[i]``.
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass, field
 
