@@ -19,6 +19,7 @@ order, only for batches the stopping rule consumed.
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
@@ -94,6 +95,11 @@ def run_batch(sampler: Callable, seed: Any, index: int, n: int) -> BatchResult:
 def _set_worker_env() -> None:
     for key, value in WORKER_ENV.items():
         os.environ[key] = value
+    # a spawned worker re-imports the parent's __main__ (e.g. the coin-toss script), which may
+    # already have imported numba and read NUMBA_NUM_THREADS: set the thread count directly
+    numba = sys.modules.get("numba")
+    if numba is not None:
+        numba.set_num_threads(1)
 
 
 def _check_workers(workers: Any) -> int:

@@ -166,3 +166,19 @@ def test_make_executor_rejects_unknown_kind():
 
 def test_dask_missing_message_names_the_extra():
     assert "pip install '.[dask]'" in DASK_MISSING
+
+
+def _numba_threads(n, rng):
+    import numba
+    return np.full(n, numba.get_num_threads())
+
+
+def test_process_workers_run_numba_on_one_thread():
+    # workers are the parallelism: each must run the kernel on one thread even when the
+    # parent (whose __main__ a spawned worker re-imports) has already imported numba
+    import numba  # noqa: F401  (imported in the parent, as by the coin-toss script)
+
+    from stats.executors import Processes, run_batch
+    with Processes(1) as ex:
+        (res,) = list(ex.map(run_batch, [(_numba_threads, 1, 0, 4)]))
+    assert res.out.tolist() == [1, 1, 1, 1]
