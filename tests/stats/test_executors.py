@@ -168,17 +168,36 @@ def test_dask_missing_message_names_the_extra():
     assert "pip install '.[dask]'" in DASK_MISSING
 
 
+
+SCRIPT = """
+import coin_env                      # numba imported by the parent's __main__, as by coin-toss
+import numpy as np
+from stats.executors import Processes, run_batch
+from tests.stats.test_executors import _numba_threads
+
+if __name__ == "__main__":
+    with Processes(1) as ex:
+        (res,) = list(ex.map(run_batch, [(_numba_threads, 1, 0, 4)]))
+    print(res.out.tolist())
+"""
+
+
 def _numba_threads(n, rng):
     import numba
     return np.full(n, numba.get_num_threads())
 
 
-def test_process_workers_run_numba_on_one_thread():
-    # workers are the parallelism: each must run the kernel on one thread even when the
-    # parent (whose __main__ a spawned worker re-imports) has already imported numba
-    import numba  # noqa: F401  (imported in the parent, as by the coin-toss script)
-
-    from stats.executors import Processes, run_batch
-    with Processes(1) as ex:
-        (res,) = list(ex.map(run_batch, [(_numba_threads, 1, 0, 4)]))
-    assert res.out.tolist() == [1, 1, 1, 1]
+def test_process_workers_run_numba_on_one_thread(tmp_path):
+    # workers are the parallelism: each runs the kernel on one thread, even though a spawned
+    # worker re-imports the parent's __main__, which has already imported numba
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    script = tmp_path / "main.py"
+    script.write_text(SCRIPT)
+    root = str(Path(__file__).resolve().parents[2])
+    env = {**os.environ, "PYTHONPATH": root + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env,
+                         check=True, timeout=300).stdout
+    assert out.strip() == "[1, 1, 1, 1]"
