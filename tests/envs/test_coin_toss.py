@@ -13,11 +13,13 @@ matplotlib.use("Agg")   # "human" rendering must work headless
 
 import gymnasium as gym  # noqa: E402
 from gymnasium.utils.env_checker import check_env, data_equivalence  # noqa: E402
-from gymnasium.vector import AutoresetMode, SyncVectorEnv  # noqa: E402
+from gymnasium.vector import AutoresetMode  # noqa: E402
 
 import coin_env  # noqa: E402,F401  (registers CoinToss-v0)
 from coin_env.envs import CoinTossEnv, CoinTossVectorEnv  # noqa: E402
 from coin_env.physics import Coin, Numerics, Outcome, run_batch  # noqa: E402
+
+from .helpers import assert_vector_matches_single_envs  # noqa: E402
 
 ENV_IDS = [env_id for env_id in gym.registry if env_id.startswith("CoinToss")]
 CONTROLS = [None, "launch"]
@@ -300,20 +302,7 @@ def test_outcome_frequencies_match_monte_carlo():
 ])
 def test_vector_env_matches_single_envs(kwargs):
     n, seed = 5, 11
-    vec = CoinTossVectorEnv(n, **kwargs)
-    ref = SyncVectorEnv([lambda: CoinTossEnv(**kwargs) for _ in range(n)],
-                        autoreset_mode=AutoresetMode.SAME_STEP)
-    assert vec.single_observation_space == ref.single_observation_space
-    assert vec.single_action_space == ref.single_action_space
-    assert data_equivalence(vec.reset(seed=seed), ref.reset(seed=seed), exact=True)
-    vec.action_space.seed(3)
-    ended = 0
-    for _ in range(40):
-        actions = vec.action_space.sample()
-        out_vec, out_ref = vec.step(actions), ref.step(actions)
-        assert data_equivalence(out_vec, out_ref, exact=True)
-        ended += int(np.sum(out_vec[2] | out_vec[3]))
-    assert ended >= n                                  # autoresets were compared too
+    vec, ref = assert_vector_matches_single_envs(kwargs, n, seed, steps=40)
     # options and np.int64 seeds behave as for SyncVectorEnv
     opts = {"z_drop": 10.0}
     assert data_equivalence(vec.reset(seed=np.int64(seed), options=opts),

@@ -11,8 +11,8 @@ import pytest
 
 import gymnasium as gym
 from gymnasium.utils.env_checker import check_env, data_equivalence
-from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
+from .helpers import assert_vector_matches_single_envs
 import coin_env  # noqa: F401  (registers CoinToss-v0)
 from coin_env.envs import CoinTossEnv, CoinTossVectorEnv
 from coin_env.physics import Launch, Numerics, Outcome
@@ -310,20 +310,7 @@ def test_pickle_with_scene_then_identical_continuation():
 ], ids=["keller", "nut-GH-mu", "vonmises", "power-launch", "vulovic-prange-launch", "rest"])
 def test_vector_env_with_scene_matches_single_envs(kwargs):
     n, seed = 4, 11
-    vec = CoinTossVectorEnv(n, **kwargs)
-    ref = SyncVectorEnv([lambda: CoinTossEnv(**kwargs) for _ in range(n)],
-                        autoreset_mode=AutoresetMode.SAME_STEP)
-    assert vec.single_observation_space == ref.single_observation_space
-    assert vec.single_action_space == ref.single_action_space
-    assert data_equivalence(vec.reset(seed=seed), ref.reset(seed=seed), exact=True)
-    vec.action_space.seed(3)
-    ended = 0
-    for _ in range(30):
-        actions = vec.action_space.sample()
-        out_vec, out_ref = vec.step(actions), ref.step(actions)
-        assert data_equivalence(out_vec, out_ref, exact=True)
-        ended += int(np.sum(out_vec[2] | out_vec[3]))
-    assert ended >= n
+    vec, ref = assert_vector_matches_single_envs(kwargs, n, seed, steps=30)
     vec.close()
     ref.close()
 
