@@ -12,13 +12,14 @@ import pytest
 import gymnasium as gym
 from gymnasium.utils.env_checker import check_env, data_equivalence
 
-from .helpers import assert_vector_matches_single_envs
 import coin_env  # noqa: F401  (registers CoinToss-v0)
 from coin_env.envs import CoinTossEnv, CoinTossVectorEnv
 from coin_env.physics import Launch, Numerics, Outcome
 from coin_env.physics.params import N_STATE, N_STATE_FRICTION, S_VX
 from coin_env.physics.simulate import run_batch_fx
 from coin_env.scenes import PRESETS, Scene, scene_trajectory, simulate_scene
+
+from .helpers import assert_vector_matches_single_envs
 
 NORMALIZED_ACTION_WARNING = "symmetric and normalized"
 LAUNCH_KW = {"control": "launch", "omega_bounds": (-3.0, 3.0), "v_bounds": (-1.0, 1.0)}
