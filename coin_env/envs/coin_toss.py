@@ -625,11 +625,10 @@ class CoinTossEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         self._launch = _episode_launch(self._cfg, self.np_random, options)
+        self._state, self._counters = _fresh_state(self._cfg, self._launch)
         if self._cfg.control == "launch":
-            self._state, self._counters = _fresh_state(self._cfg, self._launch)
             obs, info = _pre_launch(self._launch, self._k2)
         else:
-            self._state, self._counters = _fresh_state(self._cfg, self._launch)
             obs, info = _state_obs_info(self._state, self._counters, "launch", None, self._launch,
                                         self._k2)
         self._info = info

@@ -5,6 +5,23 @@ from gymnasium.utils.env_checker import data_equivalence
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 from coin_env.envs import CoinTossEnv, CoinTossVectorEnv
+from coin_env.physics import Outcome
+
+
+def labels(codes):
+    """Outcome labels of kernel outcome codes."""
+    return [Outcome(int(c)).label for c in codes]
+
+
+def run_episode(env, seed=None, options=None, action=0):
+    """[(obs, info), (obs, reward, terminated, truncated, info), ...] of one episode."""
+    obs, info = env.reset(seed=seed, options=options)
+    rollout = [(obs, info)]
+    terminated = truncated = False
+    while not (terminated or truncated):
+        obs, reward, terminated, truncated, info = env.step(action)
+        rollout.append((obs, reward, terminated, truncated, info))
+    return rollout
 
 
 def assert_vector_matches_single_envs(kwargs, n, seed, steps):

@@ -17,29 +17,15 @@ from gymnasium.vector import AutoresetMode  # noqa: E402
 
 import coin_env  # noqa: E402,F401  (registers CoinToss-v0)
 from coin_env.envs import CoinTossEnv, CoinTossVectorEnv  # noqa: E402
-from coin_env.physics import Coin, Numerics, Outcome, run_batch  # noqa: E402
+from coin_env.physics import Coin, Numerics, run_batch  # noqa: E402
 
-from .helpers import assert_vector_matches_single_envs  # noqa: E402
+from .helpers import assert_vector_matches_single_envs, labels, run_episode  # noqa: E402
 
 ENV_IDS = [env_id for env_id in gym.registry if env_id.startswith("CoinToss")]
 CONTROLS = [None, "launch"]
 RENDER_MODES = [None, "rgb_array", "human"]
 LAUNCH_KW = {"control": "launch", "omega_bounds": (-3.0, 3.0), "v_bounds": (-1.0, 1.0)}
 NORMALIZED_ACTION_WARNING = "symmetric and normalized"
-
-
-def _labels(codes):
-    return [Outcome(int(c)).label for c in codes]
-
-
-def _run_episode(env, seed=None, options=None, action=0):
-    obs, info = env.reset(seed=seed, options=options)
-    rollout = [(obs, info)]
-    terminated = truncated = False
-    while not (terminated or truncated):
-        obs, reward, terminated, truncated, info = env.step(action)
-        rollout.append((obs, reward, terminated, truncated, info))
-    return rollout
 
 
 # --- registration and the Gymnasium API ---------------------------------------
@@ -160,15 +146,15 @@ def test_same_seed_identical_rollouts(control):
         act_a = env_a.action_space.sample() if control else 0
         act_b = env_b.action_space.sample() if control else 0
         assert data_equivalence(act_a, act_b, exact=True)
-        a = _run_episode(env_a, seed=seed, action=act_a)
-        b = _run_episode(env_b, seed=seed, action=act_b)
+        a = run_episode(env_a, seed=seed, action=act_a)
+        b = run_episode(env_b, seed=seed, action=act_b)
         assert len(a) >= 2
         assert data_equivalence(a, b, exact=True)
 
 
 def test_different_seeds_differ():
-    a = _run_episode(gym.make("CoinToss-v0", beta=0.3, z_drop=30.0), seed=1)
-    b = _run_episode(gym.make("CoinToss-v0", beta=0.3, z_drop=30.0), seed=2)
+    a = run_episode(gym.make("CoinToss-v0", beta=0.3, z_drop=30.0), seed=1)
+    b = run_episode(gym.make("CoinToss-v0", beta=0.3, z_drop=30.0), seed=2)
     assert a[0][1]["launch"]["theta_drop"] != b[0][1]["launch"]["theta_drop"]
 
 
@@ -201,13 +187,13 @@ def test_passive_outcomes_equal_run_batch():
     env = gym.make("CoinToss-v0", beta=coin.beta, gamma=coin.gamma, z_drop=50.0)
     thetas, outcomes, events = [], [], []
     for i in range(300):
-        rollout = _run_episode(env, seed=i)
+        rollout = run_episode(env, seed=i)
         info = rollout[-1][-1]
         thetas.append(info["launch"]["theta_drop"])
         outcomes.append(info["outcome"])
         events.append(len(rollout) - 2)        # steps minus the final "fixed" step
     batch = run_batch(coin, np.array(thetas), 50.0)
-    assert outcomes == _labels(batch.outcomes)
+    assert outcomes == labels(batch.outcomes)
     assert events == batch.events.tolist()
     assert "edge" in outcomes                    # the comparison covers all three outcomes
 
@@ -227,14 +213,14 @@ def test_launch_outcomes_equal_run_batch():
         obs_final.append(obs)
         env.reset()
     batch = run_batch(coin, actions[:, 0], 50.0, v_drop=actions[:, 2], omega_drop=actions[:, 1])
-    assert outcomes == _labels(batch.outcomes)
+    assert outcomes == labels(batch.outcomes)
     assert np.array_equal(np.array(obs_final)[:, [0, 1, 4]], batch.final[:, [1, 2, 4]])
 
 
 def test_truncation_on_event_budget():
     coin = Coin(0.04, 0.4)
     env = gym.make("CoinToss-v0", beta=coin.beta, gamma=coin.gamma, z_drop=1e4, max_events=3)
-    rollout = _run_episode(env, seed=0)
+    rollout = run_episode(env, seed=0)
     _, reward, terminated, truncated, info = rollout[-1]
     assert truncated and not terminated and reward == 0.0
     assert info["outcome"] == "truncated" and len(rollout) == 4
@@ -255,7 +241,7 @@ def test_energy_never_increases_between_events(beta, gamma, z_drop, omega_drop):
     env = gym.make("CoinToss-v0", beta=beta, gamma=gamma, z_drop=z_drop, omega_drop=omega_drop)
     slides = impacts = 0
     for i in range(100):
-        rollout = _run_episode(env, seed=i)
+        rollout = run_episode(env, seed=i)
         energies = [step[-1]["energy"] for step in rollout]
         for before, after in zip(energies, energies[1:]):
             assert after <= before + 1e-12 * before

@@ -14,12 +14,12 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 
 import coin_env  # noqa: F401  (registers CoinToss-v0)
 from coin_env.envs import CoinTossEnv, CoinTossVectorEnv
-from coin_env.physics import Launch, Numerics, Outcome
+from coin_env.physics import Launch, Numerics
 from coin_env.physics.params import N_STATE, N_STATE_FRICTION, S_VX
 from coin_env.physics.simulate import run_batch_fx
 from coin_env.scenes import PRESETS, Scene, scene_trajectory, simulate_scene
 
-from .helpers import assert_vector_matches_single_envs
+from .helpers import assert_vector_matches_single_envs, labels, run_episode
 
 NORMALIZED_ACTION_WARNING = "symmetric and normalized"
 LAUNCH_KW = {"control": "launch", "omega_bounds": (-3.0, 3.0), "v_bounds": (-1.0, 1.0)}
@@ -37,20 +37,6 @@ VONMISES = {"body": {"beta": 0.3}, "floor": {"gamma": 0.4, "mu": 0.2},
 REST = {"name": "rest", "body": {"beta": 0.3}, "floor": {"gamma": 0.4}, "launch": {"z_drop": 30.0},
         "rules": {"stop": "rest", "cusp": "feldberg"}}
 CHECK_SCENES = ["nickel", "keller", "vulovic-prange", FRICTION, POWER, REST]
-
-
-def _labels(codes):
-    return [Outcome(int(c)).label for c in codes]
-
-
-def _run_episode(env, seed=None, options=None, action=0):
-    obs, info = env.reset(seed=seed, options=options)
-    rollout = [(obs, info)]
-    terminated = truncated = False
-    while not (terminated or truncated):
-        obs, reward, terminated, truncated, info = env.step(action)
-        rollout.append((obs, reward, terminated, truncated, info))
-    return rollout
 
 
 # --- the Gymnasium API ------------------------------------------------------------
@@ -74,7 +60,7 @@ def test_observations_stay_in_the_box(scene):
     env = gym.make("CoinToss-v0", scene=scene)
     box = env.observation_space
     for i in range(15):
-        for step in _run_episode(env, seed=i):
+        for step in run_episode(env, seed=i):
             assert box.contains(step[0]), step[0]
             assert step[-1]["energy"] <= box.high[5]
         assert step[-1]["outcome"] in ("heads", "tails", "edge")
@@ -86,7 +72,7 @@ def test_friction_state_carries_vx():
     assert env.unwrapped._state.shape == (N_STATE_FRICTION,) and env._state[S_VX] == 0.0
     moved = 0
     for i in range(10):
-        _run_episode(env, seed=i)
+        run_episode(env, seed=i)
         moved += env._state[S_VX] != 0.0
     assert moved > 0                           # impact friction is really switched on
     assert CoinTossEnv(scene="nickel").reset(seed=0) and CoinTossEnv()._cfg.n_state == N_STATE
@@ -121,8 +107,8 @@ def test_paper_scene_equals_the_plain_env(scene_kw, plain_kw):
         seed = 17 if episode == 0 else None
         act_a = a.action_space.sample() if "control" in plain_kw else 0
         act_b = b.action_space.sample() if "control" in plain_kw else 0
-        assert data_equivalence(_run_episode(a, seed=seed, action=act_a),
-                                _run_episode(b, seed=seed, action=act_b), exact=True)
+        assert data_equivalence(run_episode(a, seed=seed, action=act_a),
+                                run_episode(b, seed=seed, action=act_b), exact=True)
 
 
 @pytest.mark.parametrize("control", [None, "launch"])
@@ -147,12 +133,12 @@ def test_keller_episodes_equal_simulate_scene():
     env = gym.make("CoinToss-v0", scene="keller")
     outcomes, finals = [], []
     for t in thetas:
-        rollout = _run_episode(env, seed=0, options={"theta_drop": float(t)})
+        rollout = run_episode(env, seed=0, options={"theta_drop": float(t)})
         assert len(rollout) == 3                 # the first contact, then "fixed"
         assert rollout[1][-1]["event"] in ("impact", "slide_start") and rollout[2][2]
         outcomes.append(rollout[-1][-1]["outcome"])
         finals.append(rollout[-1][0])
-    assert outcomes == _labels(batch.outcomes)
+    assert outcomes == labels(batch.outcomes)
     assert np.array_equal(np.array(finals)[:, [0, 1, 4]], batch.final[:, [1, 2, 4]])
     # the launch-control path (toss_fx) agrees too
     launch = gym.make("CoinToss-v0", scene="keller", control="launch")
@@ -170,17 +156,17 @@ def test_effect_scene_episodes_equal_run_batch_fx(scene):
     env = gym.make("CoinToss-v0", scene=scene)
     thetas, outcomes, events = [], [], []
     for i in range(60):
-        rollout = _run_episode(env, seed=i)
+        rollout = run_episode(env, seed=i)
         thetas.append(rollout[0][1]["launch"]["theta_drop"])
         outcomes.append(rollout[-1][-1]["outcome"])
         events.append(len(rollout) - 2)
     la = sc.launch
     batch = run_batch_fx(sc.coin(), np.array(thetas), sc.z_drop, la.v_drop, la.omega_drop,
                          sc.numerics(), **sc.flags())
-    assert outcomes == _labels(batch.outcomes)
+    assert outcomes == labels(batch.outcomes)
     assert events == batch.events.tolist()
     # event by event equal to the scene's trace (trajectory_fx)
-    rollout = _run_episode(env, seed=3)
+    rollout = run_episode(env, seed=3)
     tr = scene_trajectory(sc, rollout[0][1]["launch"]["theta_drop"])
     steps = rollout                             # trace row 0 the launch, the last the "fixed"
     assert len(steps) == tr.z.shape[0]
@@ -204,7 +190,7 @@ def test_effect_scene_launch_control_equals_run_batch_fx(scene):
         env.reset()
     batch = run_batch_fx(sc.coin(), actions[:, 0], sc.z_drop, actions[:, 2], actions[:, 1],
                          sc.numerics(), **sc.flags())
-    assert outcomes == _labels(batch.outcomes)
+    assert outcomes == labels(batch.outcomes)
     assert np.array_equal(np.array(finals)[:, [0, 1, 4]], batch.final[:, [1, 2, 4]])
 
 
@@ -213,7 +199,7 @@ def test_effect_scene_launch_control_equals_run_batch_fx(scene):
 def test_scene_truncation_follows_its_stop_rule(scene, max_events, truncated):
     sc = Scene.load(scene)
     env = CoinTossEnv(scene=scene, max_events=max_events)
-    rollout = _run_episode(env, seed=0)
+    rollout = run_episode(env, seed=0)
     assert rollout[-1][3] is truncated and rollout[-1][2] is not truncated
     assert len(rollout) == max_events + 1 + (not truncated)
     batch = run_batch_fx(sc.coin(), [rollout[0][1]["launch"]["theta_drop"]], sc.z_drop,
