@@ -24,7 +24,7 @@ from numba import literally, njit, prange
 from .codes import (BUDGET, EDGE, FIXED, FLIGHT, HEADS, IMPACT, LAUNCH, SLIDE_START, SLIDING,
                     TAILS, TRUNCATED)
 from .flight import (advance, corner_geometry, corner_signs, drop_to_unit_height, lift_window,
-                     next_root)
+                     next_root, reduce_angle)
 from .impact import apply_impulse, energy, friction_impulse, restitution, slide
 from .params import (C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, N_COUNTERS, N_STATE,
                      N_STATE_FRICTION, P_BETA, P_CONTACT_TOL, P_COSB, P_K2, P_MAX_ITER, P_MU,
@@ -51,11 +51,7 @@ def init_state(state, counters, z, v, theta, omega):
     state[S_MODE] = FLIGHT
     state[S_CORNER] = -1.0
     counters[:] = 0
-    from_theta = theta
-    if from_theta >= 2.0 * math.pi or from_theta < 0.0:
-        n = math.floor(from_theta / (2.0 * math.pi))
-        state[S_THETA] = from_theta - n * 2.0 * math.pi
-        state[S_TURNS] = n
+    reduce_angle(state)
 
 
 @njit(cache=True)
