@@ -151,9 +151,9 @@ def _vector_info(table: np.ndarray, energy: np.ndarray, outcome: np.ndarray, n: 
         ints[:, rows] = counts
         e = np.zeros(n)
         e[rows] = energy
-        outcome, labels = np.full(n, None, dtype=object), outcome
+        outcome, labels = np.empty(n, dtype=object), outcome     # numpy fills object arrays with None
         outcome[rows] = labels
-        events, labels = np.full(n, None, dtype=object), events
+        events, labels = np.empty(n, dtype=object), events
         events[rows] = labels
         masks = np.zeros((_N_MASKS, n), np.bool_)
         masks[:, rows] = True
@@ -171,11 +171,10 @@ def _vector_info(table: np.ndarray, energy: np.ndarray, outcome: np.ndarray, n: 
 
 
 def _object_rows(a: np.ndarray, rows: np.ndarray, n: int) -> np.ndarray:
-    """An (n,) object array holding row j of ``a`` at index rows[j], None elsewhere
-    (Gymnasium's ``final_obs``); a loop over the ended sub-envs only."""
-    out = np.full(n, None, dtype=object)
-    for i, row in zip(rows.tolist(), a):
-        out[i] = row
+    """An (n,) object array holding row j of ``a`` (a view) at index rows[j], None elsewhere
+    (Gymnasium's ``final_obs``)."""
+    out = np.empty(n, dtype=object)                 # numpy fills object arrays with None
+    out[rows] = np.fromiter(a, dtype=object, count=len(rows))
     return out
 
 
@@ -292,7 +291,7 @@ class CoinTossVectorEnv(VectorEnv):
             # no random draw before a launch: every sub-env gets the same validated launch
             obs, table = self._pre_launch_batch(_episode_launch(self._cfg, self._rngs[0], options))
         self._obs, self._table = obs, table
-        infos = _vector_info(table, obs[:, 5], np.full(n, None, dtype=object), n)
+        infos = _vector_info(table, obs[:, 5], np.empty(n, dtype=object), n)
         if self.render_mode == "human":
             self.render()
         return obs, infos
@@ -324,7 +323,7 @@ class CoinTossVectorEnv(VectorEnv):
             infos["final_info"] = _vector_info(final_table[:, rows], fobs[:, 5],
                                                _OUTCOME_ARRAY[codes[rows]], n, rows)
             infos["_final_info"] = ended.copy()
-        infos.update(_vector_info(table, obs[:, 5], np.full(n, None, dtype=object), n))
+        infos.update(_vector_info(table, obs[:, 5], np.empty(n, dtype=object), n))
         self._obs, self._table = obs, table
         if self.render_mode == "human":
             self.render()
@@ -371,7 +370,7 @@ class CoinTossVectorEnv(VectorEnv):
         # SAME_STEP autoreset: every one-step episode has ended, so every sub-env resets now
         obs, self._table = self._pre_launch_batch(_episode_launch(self._cfg, None, None))
         self._obs = obs
-        infos.update(_vector_info(self._table, obs[:, 5], np.full(n, None, dtype=object), n))
+        infos.update(_vector_info(self._table, obs[:, 5], np.empty(n, dtype=object), n))
         if self.render_mode == "human":
             self.render()
         return obs.copy(), rewards, terminations, truncations, infos
