@@ -29,4 +29,5 @@ if "CoinToss-v0" not in _gym.registry:
 
 if "CoinToss3D-v0" not in _gym.registry:
     # the 3D disc (coin_env/envs/coin_toss_3d.py); default scene "nickel-3d"
-    _gym.register(id="CoinToss3D-v0", entry_point="coin_env.envs.coin_toss_3d:CoinToss3DEnv")
+    _gym.register(id="CoinToss3D-v0", entry_point="coin_env.envs.coin_toss_3d:CoinToss3DEnv",
+                  vector_entry_point="coin_env.envs.vector_3d:CoinToss3DVectorEnv")

@@ -34,8 +34,8 @@ truncated behind the user's back; a normal Z_d is therefore always rejected (use
 ``truncnormal`` with ``lo`` above the depth). ``support()`` gives the closed hull of the
 support used for these checks.
 
-3D orientation and angular-velocity distributions (a direction on the sphere, a spin
-vector) wait for the 3D disc; this module is the 2D model's launch (Sec. II).
+The 3D disc draws Z_d, V_d and omega_d from these laws too (``scene3d.draw_launches``,
+after its axis); its orientation and spin-vector laws are the ``[disc]`` section's.
 """
 
 from __future__ import annotations

@@ -109,11 +109,10 @@ def check_scene(scene) -> None:
         raise ValueError("rules.stop: the 3D disc has the energy stop rule only (docs/disc3d.md)")
     if scene.rules.cusp != "paper":
         raise ValueError("rules.cusp: the 3D disc has the paper's cusp rule only")
-    if not scene.fixed_launch:
-        raise ValueError("launch: the 3D disc takes fixed z_drop (or drop_height_mm), v_drop and omega_drop; "
-                         "launch distributions other than theta's are 2D only (docs/launches.md)")
-    if scene.disc.orientation != "plane" and not scene.z_drop > 1.0:
-        raise ValueError(f"launch.z_drop must be > 1 for a random 3D orientation, got {scene.z_drop!r}")
+    z = scene.launch_dists()["z_drop"]          # a value or a law (checked above for the plane)
+    if scene.disc.orientation != "plane" and not z.support()[0] > 1.0:
+        got = repr(z.value) if z.is_fixed else f"{z.describe()}, lowest value {z.support()[0]:g}"
+        raise ValueError(f"launch.z_drop must be > 1 for every launch of a random 3D orientation, got {got}")
 
 
 def disc_of(scene):
@@ -122,33 +121,50 @@ def disc_of(scene):
     return Disc(scene.body.tip_angle, scene.floor.gamma0, scene.disc.i1, scene.disc.i3)
 
 
-def draw_launches(scene, m: int, rng: np.random.Generator):
-    """(z, v, n, omega) arrays of m launches of a 3D scene, drawn with ``rng``.
+def draw_launches(scene, m: int, rng: np.random.Generator, dists: dict | None = None):
+    """(z, v, n, omega) arrays of m launches of a 3D scene, drawn with ``rng``; ``dists`` is
+    ``scene.launch_dists()`` if the caller keeps it (the envs: one parse per env, not per launch).
 
-    theta_d is drawn first, exactly as in 2D, so a planar scene uses the 2D draws.
+    The drawing order (each block of m values from ``rng``; a fixed quantity draws nothing):
+
+    1. the axis: theta_d (``Scene.draw_theta``, exactly as in 2D), or for orientation
+       "sphere" n_z ~ U[-1, 1) then the azimuth ~ U[0, 2 pi);
+    2. Z_d, V_d, omega_d where the scene gives them a law (``launches.Dist``), in that
+       order -- with 1. this is the 2D ``Scene.draw_launch`` stream, so a planar 3D scene
+       draws exactly the launches of its 2D scene;
+    3. the out-of-plane tilt (orientation "tilt"), then the angular-velocity spread.
+
+    A scene with fixed Z_d, V_d and omega_d draws exactly what it drew before launch laws
+    were allowed in 3D (tests/test_scene3d.py). The draws belong to the batch's own
+    generator, so, as in 2D, the launches do not depend on the executor.
     """
-    spec, la = scene.disc, scene.launch
+    spec = scene.disc
+    dists = scene.launch_dists() if dists is None else dists
     if spec.orientation == "sphere":
         nz = rng.uniform(-1.0, 1.0, m)
         phi = rng.uniform(0.0, 2.0 * math.pi, m)
+    else:
+        theta = scene.draw_theta(m, rng)
+    z_drop, v_drop, omega_drop = (dists[k].draw(m, rng) for k in ("z_drop", "v_drop", "omega_drop"))
+    if spec.orientation == "sphere":
         sa = np.sqrt(1.0 - nz * nz)
         n = np.stack([sa * np.cos(phi), sa * np.sin(phi), nz], axis=1)
     else:
-        theta = scene.draw_theta(m, rng)
         if spec.orientation == "tilt" and spec.tilt > 0.0:
             psi = rng.normal(0.0, spec.tilt, m)
         else:
             psi = np.zeros(m)
         n = np.stack([np.sin(theta) * np.cos(psi), np.sin(psi), np.cos(theta) * np.cos(psi)], axis=1)
     omega = np.tile(np.asarray(spec.omega, dtype=np.float64), (m, 1))
-    omega[:, 1] += la.omega_drop
+    omega[:, 1] += omega_drop
     if spec.omega_sd > 0.0:
         omega += rng.normal(0.0, spec.omega_sd, (m, 3))
     if spec.spin != 0.0:
         omega += spec.spin * n
     v = np.zeros((m, 3))
-    v[:, 2] = la.v_drop
-    return np.full(m, scene.z_drop), v, np.ascontiguousarray(n), np.ascontiguousarray(omega)
+    v[:, 2] = v_drop
+    z = np.full(m, z_drop) if np.ndim(z_drop) == 0 else np.asarray(z_drop, dtype=np.float64)
+    return z, v, np.ascontiguousarray(n), np.ascontiguousarray(omega)
 
 
 def run_launches(scene, z, v, n, omega):
@@ -172,10 +188,14 @@ def planar_edges(scene, theta):
 
 def trajectory(scene, theta_drop: float | None = None):
     """One toss of a 3D scene with its trace; for orientation "plane", theta_d defaults to the
-    scene's fixed angle; other orientations draw one launch from seed 0."""
+    scene's fixed angle (and Z_d, V_d, omega_d must be fixed, as for a 2D trace); other
+    orientations draw one launch from seed 0 (``draw_launches``, launch laws included)."""
     from .physics.disc_params import Launch3D
     from .physics.disc_simulate import trajectory_3d
     if theta_drop is not None or scene.disc.orientation == "plane":
+        for name, d in scene.launch_dists().items():
+            if name != "theta" and not d.is_fixed:
+                raise ValueError(f"launch.{name} is a distribution; one traced toss needs a fixed value")
         if theta_drop is None:
             if not scene.launch.theta.is_fixed:
                 raise ValueError("theta_drop is required unless launch.theta is fixed")
@@ -258,6 +278,7 @@ def bench_runners(scene, tosses, seed=0):
     from .physics import Coin, run_batch
     launches = draw_launches(scene, tosses, np.random.default_rng(seed))
     theta = np.arccos(np.clip(launches[2][:, 2], -1.0, 1.0))
+    z_drop = launches[0]
     disc = disc_of(scene)
     coin = Coin(disc.beta, disc.gamma, math.sqrt(disc.i1))
     num = scene.numerics()
@@ -266,6 +287,6 @@ def bench_runners(scene, tosses, seed=0):
         return run_launches(scene, *(a[:n] for a in launches))
 
     def raw_run(n=tosses):
-        return run_batch(coin, theta[:n], scene.z_drop, numerics=num, check=False)
+        return run_batch(coin, theta[:n], z_drop[:n], numerics=num, check=False)
 
     return scene_run, raw_run, {"raw_kernel": "2D paper kernel, k^2 = I1, theta_d = arccos(n_z)"}

@@ -27,6 +27,39 @@ _TARGETS = {"heads": int(Outcome.HEADS), "tails": int(Outcome.TAILS), "edge": in
 N_OBS = 12   # z, v (3), n (3), omega (3), E, E - locked
 
 
+def energy_bound(scene, disc) -> float:
+    """The largest launch energy: Z_d, V_d and omega_d at the largest value their laws draw
+    (``Dist.largest_drawn``), angular-velocity spreads cut at 10 standard deviations."""
+    spec, d = scene.disc, scene.launch_dists()
+    om = (math.sqrt(sum(x * x for x in spec.omega)) + d["omega_drop"].largest_drawn() + abs(spec.spin)
+          + 10.0 * math.sqrt(3.0) * spec.omega_sd)
+    return (1.0 + d["z_drop"].largest_drawn() + 0.5 * d["v_drop"].largest_drawn() ** 2
+            + 0.5 * max(disc.i1, disc.i3) * om * om)
+
+
+def draw_launch(scene, disc, e_max: float, rng: np.random.Generator, dists: dict | None = None):
+    """(launch, state, counters) of one launch of a 3D scene drawn with ``rng``
+    (``scene3d.draw_launches``; ``dists``: the scene's ``launch_dists()``), redrawn (rarely)
+    until its energy is within ``e_max``. The single env's reset and the vector env's
+    launches drawn ahead both call this."""
+    from ..scene3d import draw_launches
+    while True:
+        z, v, n, om = draw_launches(scene, 1, rng, dists)
+        launch = Launch3D(float(z[0]), tuple(n[0]), tuple(v[0]), tuple(om[0]))
+        state, counters = new_state_3d(disc, launch)
+        if disc_energy(state, disc.i1, disc.i3) <= e_max:
+            return launch, state, counters
+
+
+def frame(state, beta: float, i1: float, i3: float, event, outcome):
+    """The render: the disc's side view in the vertical plane of its axis (the 2D drawing at the tilt)."""
+    from ..render import draw_frame
+    s = state
+    theta = math.atan2(math.hypot(s[D_NX], s[D_NX + 1]), s[D_NZ])
+    return draw_frame(float(s[D_Z]), theta, beta, t=float(s[D_T]), energy=float(disc_energy(s, i1, i3)),
+                      event=event, outcome=outcome)
+
+
 class CoinToss3DEnv(gym.Env):
     """A 3D disc tossed onto a frictionless floor, event by event.
 
@@ -61,7 +94,8 @@ class CoinToss3DEnv(gym.Env):
         self._params = pack_3d(self.disc, self.scene.numerics())
         self._max_events = self.scene.rules.max_events
         # bounds from the largest launch energy (angular-velocity spreads cut at 10 sd)
-        e_max = self._energy_bound()
+        self._dists = self.scene.launch_dists()
+        e_max = self._e_max = energy_bound(self.scene, self.disc)
         w = math.sqrt(2.0 * e_max / min(self.disc.i1, self.disc.i3))
         v = math.sqrt(2.0 * e_max)
         n1 = 1.0 + 1e-9
@@ -72,22 +106,14 @@ class CoinToss3DEnv(gym.Env):
         self._state = None
         self._info: dict = {}
 
-    def _energy_bound(self) -> float:
-        spec, la = self.scene.disc, self.scene.launch
-        om = (math.sqrt(sum(x * x for x in spec.omega)) + abs(la.omega_drop) + abs(spec.spin)
-              + 10.0 * math.sqrt(3.0) * spec.omega_sd)
-        return 1.0 + self.scene.z_drop + 0.5 * la.v_drop ** 2 + 0.5 * max(self.disc.i1, self.disc.i3) * om * om
-
     def _draw(self):
-        """One launch from the scene, redrawn (rarely) until within the 10-sd energy bound."""
-        from ..scene3d import draw_launches
-        e_max = self._energy_bound()
-        while True:
-            z, v, n, om = draw_launches(self.scene, 1, self.np_random)
-            launch = Launch3D(float(z[0]), tuple(n[0]), tuple(v[0]), tuple(om[0]))
-            state, counters = new_state_3d(self.disc, launch)
-            if disc_energy(state, self.disc.i1, self.disc.i3) <= e_max:
-                return launch, state, counters
+        """One launch from the scene with the env's generator."""
+        return self._draw_with(self.np_random)
+
+    def _draw_with(self, rng: np.random.Generator):
+        """(launch, state, counters): one launch from the scene with ``rng`` (``draw_launch``);
+        the vector env draws its sub-envs' launches through this too."""
+        return draw_launch(self.scene, self.disc, self._e_max, rng, self._dists)
 
     def _obs(self):
         s, p = self._state, self._params
@@ -137,10 +163,5 @@ class CoinToss3DEnv(gym.Env):
             return None
         if self._state is None:
             raise RuntimeError("call reset() before render()")
-        from ..render import draw_frame
-        s = self._state
-        # side view in the vertical plane of the axis: the 2D drawing at the tilt
-        theta = math.atan2(math.hypot(s[D_NX], s[D_NX + 1]), s[D_NZ])
-        return draw_frame(float(s[D_Z]), theta, self.disc.beta, t=float(s[D_T]),
-                          energy=float(disc_energy(s, self._params[3], self._params[4])),
-                          event=self._info.get("event"), outcome=self._info.get("outcome"))
+        return frame(self._state, self.disc.beta, self._params[3], self._params[4],
+                     self._info.get("event"), self._info.get("outcome"))

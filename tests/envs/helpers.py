@@ -24,11 +24,12 @@ def run_episode(env, seed=None, options=None, action=0):
     return rollout
 
 
-def assert_vector_matches_single_envs(kwargs, n, seed, steps):
-    """CoinTossVectorEnv(n, **kwargs) equals a SyncVectorEnv of n single envs (SAME_STEP
+def assert_vector_matches_single_envs(kwargs, n, seed, steps, vector_env=CoinTossVectorEnv,
+                                      single_env=CoinTossEnv):
+    """vector_env(n, **kwargs) equals a SyncVectorEnv of n single_env(**kwargs) (SAME_STEP
     autoreset): spaces, reset and every step exactly; returns both envs, still open."""
-    vec = CoinTossVectorEnv(n, **kwargs)
-    ref = SyncVectorEnv([lambda: CoinTossEnv(**kwargs) for _ in range(n)],
+    vec = vector_env(n, **kwargs)
+    ref = SyncVectorEnv([lambda: single_env(**kwargs) for _ in range(n)],
                         autoreset_mode=AutoresetMode.SAME_STEP)
     assert vec.single_observation_space == ref.single_observation_space
     assert vec.single_action_space == ref.single_action_space
