@@ -135,30 +135,57 @@ def draw_launches(scene, m: int, rng: np.random.Generator, dists: dict | None = 
     3. the out-of-plane tilt (orientation "tilt"), then the angular-velocity spread.
 
     A scene with fixed Z_d, V_d and omega_d draws exactly what it drew before launch laws
-    were allowed in 3D (tests/test_scene3d.py). The draws belong to the batch's own
+    were allowed in 3D (tests/test_scene3d_launches.py). The draws belong to the batch's own
     generator, so, as in 2D, the launches do not depend on the executor.
     """
-    spec = scene.disc
     dists = scene.launch_dists() if dists is None else dists
+    return _assemble(scene.disc, m, *launch_variates(scene, rng, dists, m))
+
+
+def launch_variates(scene, rng: np.random.Generator, dists: dict, m: int = 1):
+    """The random numbers of m launches (``draw_launches``'s order), before ``assemble_launches``:
+    (axis, (Z_d, V_d, omega_d), tilt or None, spread or None); a fixed value stays a scalar."""
+    spec = scene.disc
     if spec.orientation == "sphere":
-        nz = rng.uniform(-1.0, 1.0, m)
-        phi = rng.uniform(0.0, 2.0 * math.pi, m)
+        axis = (rng.uniform(-1.0, 1.0, m), rng.uniform(0.0, 2.0 * math.pi, m))
     else:
-        theta = scene.draw_theta(m, rng)
-    z_drop, v_drop, omega_drop = (dists[k].draw(m, rng) for k in ("z_drop", "v_drop", "omega_drop"))
+        axis = (scene.draw_theta(m, rng),)
+    laws = tuple(dists[k].draw(m, rng) for k in ("z_drop", "v_drop", "omega_drop"))
+    psi = rng.normal(0.0, spec.tilt, m) if spec.orientation == "tilt" and spec.tilt > 0.0 else None
+    spread = rng.normal(0.0, spec.omega_sd, (m, 3)) if spec.omega_sd > 0.0 else None
+    return axis, laws, psi, spread
+
+
+def assemble_launches(scene, parts: list):
+    """(z, v, n, omega) of the launches whose ``launch_variates`` (one launch each) are ``parts``,
+    in one vectorised pass: the same element-wise float operations as ``draw_launches`` on
+    each launch alone (so the values are those of len(parts) calls of draw_launches(scene, 1,
+    rng); the vector env draws its sub-envs' launches ahead this way)."""
+    def cat(xs):
+        return None if xs[0] is None else np.concatenate(xs)
+    axis = tuple(cat([p[0][j] for p in parts]) for j in range(len(parts[0][0])))
+    laws = tuple(parts[0][1][j] if np.ndim(parts[0][1][j]) == 0 else cat([p[1][j] for p in parts])
+                 for j in range(3))
+    return _assemble(scene.disc, len(parts), axis, laws, cat([p[2] for p in parts]),
+                     cat([p[3] for p in parts]))
+
+
+def _assemble(spec, m, axis, laws, psi, spread):
+    """(z, v, n, omega) arrays from the variates of m launches (``launch_variates``)."""
+    z_drop, v_drop, omega_drop = laws
     if spec.orientation == "sphere":
+        nz, phi = axis
         sa = np.sqrt(1.0 - nz * nz)
         n = np.stack([sa * np.cos(phi), sa * np.sin(phi), nz], axis=1)
     else:
-        if spec.orientation == "tilt" and spec.tilt > 0.0:
-            psi = rng.normal(0.0, spec.tilt, m)
-        else:
+        theta, = axis
+        if psi is None:
             psi = np.zeros(m)
         n = np.stack([np.sin(theta) * np.cos(psi), np.sin(psi), np.cos(theta) * np.cos(psi)], axis=1)
     omega = np.tile(np.asarray(spec.omega, dtype=np.float64), (m, 1))
     omega[:, 1] += omega_drop
-    if spec.omega_sd > 0.0:
-        omega += rng.normal(0.0, spec.omega_sd, (m, 3))
+    if spread is not None:
+        omega += spread
     if spec.spin != 0.0:
         omega += spec.spin * n
     v = np.zeros((m, 3))

@@ -6,13 +6,14 @@ For each ``--envs`` size n it runs, alternately (A, B, A, B, ...; ``--repeats`` 
 * A: ``CoinToss3DVectorEnv(n)`` (``gym.make_vec(..., vectorization_mode="vector_entry_point")``),
   one compiled ``disc_vector.step_batch_3d`` call per step, one event for every sub-env;
 * B: n single ``CoinToss3DEnv`` stepped in a Python loop, each reset when its episode ends
-  (what a user without the vector env would write; ``SyncVectorEnv`` adds its info
-  bookkeeping on top).
+  (what a user without the vector env would write);
+* C: ``gym.make_vec(..., vectorization_mode="sync")`` (``SyncVectorEnv``, SAME_STEP): the
+  vector env a user had before this one.
 
-Both count sub-env steps (events) for about ``--duration`` seconds of wall time and report
+All count sub-env steps (events) for about ``--duration`` seconds of wall time and report
 steps per wall second and per CPU second of the process (``time.process_time``: all
 threads; steadier than wall time on a shared machine). Reported: medians over the repeats
-and the median of the per-pair ratios A/B. The JIT load/compile is a warm-up before the
+and the medians of the per-round ratios A/B and A/C. The JIT load/compile is a warm-up before the
 runs, timed on its own. ``launch_share`` is the fraction of A's wall time spent drawing
 launches ahead in Python (``_LaunchDraws3D.refill``).
 
@@ -92,6 +93,18 @@ def _loop(scene, n, seed):
     return step
 
 
+def _sync(scene, n, seed):
+    vec = gym.make_vec("CoinToss3D-v0", num_envs=n, vectorization_mode="sync", scene=scene,
+                       vector_kwargs={"autoreset_mode": gym.vector.AutoresetMode.SAME_STEP})
+    vec.reset(seed=seed)
+    actions = np.zeros(n, dtype=np.int64)
+
+    def step():
+        vec.step(actions)
+        return n
+    return step
+
+
 def bench(args) -> dict:
     t0 = time.perf_counter()
     for n in (1, 128):                          # load or compile the serial and threaded steps
@@ -102,24 +115,25 @@ def bench(args) -> dict:
     sizes = []
     for n in args.envs:
         vec_step, spent = _vector(args.scene, n, args.seed)
-        loop_step = _loop(args.scene, n, args.seed)
+        steppers = {"vector": vec_step, "loop": _loop(args.scene, n, args.seed),
+                    "sync": _sync(args.scene, n, args.seed)}
         for _ in range(20):                      # past the first events, which all are drops
-            vec_step()
-            loop_step()
+            for step in steppers.values():
+                step()
         spent[0] = 0.0
-        runs = {"vector": [], "loop": []}
-        for _ in range(args.repeats):            # alternate A and B
-            runs["vector"].append(_timed(vec_step, args.duration))
-            runs["loop"].append(_timed(loop_step, args.duration))
+        runs = {key: [] for key in steppers}
+        for _ in range(args.repeats):            # alternate A, B, C
+            for key, step in steppers.items():
+                runs[key].append(_timed(step, args.duration))
         vec_wall = sum(r[1] for r in runs["vector"])
         out = {"envs": n}
         for key, rs in runs.items():
             out[f"{key}_steps_per_s"] = statistics.median(s / w for s, w, _ in rs)
             out[f"{key}_steps_per_cpu_s"] = statistics.median(s / c for s, _, c in rs)
-        out["speedup_wall"] = statistics.median((a[0] / a[1]) / (b[0] / b[1])
-                                                for a, b in zip(runs["vector"], runs["loop"]))
-        out["speedup_cpu"] = statistics.median((a[0] / a[2]) / (b[0] / b[2])
-                                               for a, b in zip(runs["vector"], runs["loop"]))
+        for base in ("loop", "sync"):
+            pairs = list(zip(runs["vector"], runs[base]))
+            out[f"over_{base}_wall"] = statistics.median((a[0] / a[1]) / (b[0] / b[1]) for a, b in pairs)
+            out[f"over_{base}_cpu"] = statistics.median((a[0] / a[2]) / (b[0] / b[2]) for a, b in pairs)
         out["launch_share"] = spent[0] / vec_wall
         sizes.append(out)
     return {"scene": args.scene, "cpus": os.cpu_count(), "threads": numba.get_num_threads(),
@@ -136,12 +150,13 @@ def main(argv=None):
         return r
     print(f"CoinToss3D-v0, scene {r['scene']}: {r['cpus']} CPUs, {r['threads']} numba threads, "
           f"median of {r['repeats']} alternated pairs; warm-up {r['warmup_s']:.2f} s")
-    print(f"{'envs':>6} {'vector steps/s':>15} {'loop steps/s':>13} {'wall x':>7} "
-          f"{'vector /CPU s':>14} {'loop /CPU s':>12} {'CPU x':>6} {'launch share':>13}")
+    print(f"{'envs':>6} {'vector steps/s':>15} {'loop':>9} {'sync':>9} {'vector /CPU s':>14} {'loop':>9} "
+          f"{'sync':>9} {'x loop (CPU)':>13} {'x sync (CPU)':>13} {'launch share':>13}")
     for s in r["sizes"]:
-        print(f"{s['envs']:>6} {s['vector_steps_per_s']:>15.3g} {s['loop_steps_per_s']:>13.3g} "
-              f"{s['speedup_wall']:>7.1f} {s['vector_steps_per_cpu_s']:>14.3g} {s['loop_steps_per_cpu_s']:>12.3g} "
-              f"{s['speedup_cpu']:>6.1f} {s['launch_share']:>13.2f}")
+        print(f"{s['envs']:>6} {s['vector_steps_per_s']:>15.3g} {s['loop_steps_per_s']:>9.3g} "
+              f"{s['sync_steps_per_s']:>9.3g} {s['vector_steps_per_cpu_s']:>14.3g} {s['loop_steps_per_cpu_s']:>9.3g} "
+              f"{s['sync_steps_per_cpu_s']:>9.3g} {s['over_loop_cpu']:>13.2f} {s['over_sync_cpu']:>13.2f} "
+              f"{s['launch_share']:>13.2f}")
     return r
 
 

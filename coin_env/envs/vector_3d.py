@@ -22,6 +22,7 @@ from ..physics import disc_vector as dv
 from ..physics.codes import NOT_FIXED, TRUNCATED
 from ..physics.disc_params import N_DCOUNTERS, N_DSTATE
 from ..physics.jitcache import first_call
+from ..scene3d import assemble_launches, launch_variates
 from .coin_toss_3d import _EVENT_LABELS, CoinToss3DEnv, frame
 from .vector import _LaunchDraws, _int_seeds, _object_rows
 
@@ -38,15 +39,21 @@ def _launch_row(launch) -> tuple:
 
 class _LaunchDraws3D(_LaunchDraws):
     """Each sub-env's next ``m`` launches (``disc_vector.L_*`` columns), drawn ahead from its own
-    generator with the single env's ``draw_launch``, one launch after the other.
+    generator exactly as the single env draws them one reset after the other.
 
     A 3D launch interleaves several laws (theta_d, the tilt, the angular-velocity spread,
-    launch laws of Z_d, V_d, omega_d, and a redraw beyond the energy bound), so m launches
-    drawn in one block would not be the next m single draws: they are drawn one by one,
-    which costs the same per launch whatever m, so m is small (a reset draws m per sub-env
-    beside its own launch). ``fill``, ``refill``, ``forget`` and ``rewind`` are the 2D
-    class's: the generator state before each block is kept, so a reset without a seed
-    puts it back where the single env's generator would be.
+    launch laws of Z_d, V_d, omega_d), so a block of m values per law would not be the next
+    m single-env launches. ``fill`` therefore draws each launch's random numbers in turn
+    (``scene3d.launch_variates``, the single env's order), and then turns the random
+    numbers of all the rows being filled into launches in one vectorised pass
+    (``scene3d.assemble_launches``, ``Launch3D``'s normalisation of n, the energy check
+    ``disc_vector.launch_energies``): the same element-wise float operations as the single
+    env's ``draw_launch`` on each launch. A row with a launch beyond the energy bound (which
+    the single env redraws; 10 sd out, so practically never) is drawn again from its saved
+    generator state by the single env's ``draw_launch`` itself (``_draw``), as is every
+    ``rewind``. ``refill``, ``forget`` and ``rewind`` are the 2D class's: the generator state
+    before each block is kept, so a reset without a seed puts it back where the single
+    env's generator would be. m is small: a reset draws m per sub-env beside its own launch.
     """
 
     def __init__(self, env: CoinToss3DEnv, rngs: list, m: int = _DRAWS_AHEAD):
@@ -56,6 +63,28 @@ class _LaunchDraws3D(_LaunchDraws):
         self.values = np.zeros((len(rngs), self.m, dv.N_LAUNCH))
         self.pos = np.full(len(rngs), self.m, np.int64)     # m: nothing left (refill before use)
         self._saved = [None] * len(rngs)
+
+    def fill(self, rows) -> None:
+        env, m = self._env, self.m
+        rows = list(rows)
+        if not rows:
+            return
+        parts = []
+        for i in rows:
+            rng = self._rngs[i]
+            self._saved[i] = rng.bit_generator.state
+            parts.extend(launch_variates(env.scene, rng, env._dists) for _ in range(m))
+            self.pos[i] = 0
+        z, v, n, om = assemble_launches(env.scene, parts)
+        n = n / np.sqrt(n[:, 0] * n[:, 0] + n[:, 1] * n[:, 1] + n[:, 2] * n[:, 2])[:, None]   # as Launch3D
+        block = np.ascontiguousarray(np.column_stack((z, v, n, om)))
+        ok = (dv.launch_energies(block, env._params) <= env._e_max).reshape(len(rows), m).all(axis=1)
+        self.values[rows] = block.reshape(len(rows), m, dv.N_LAUNCH)
+        for r in np.flatnonzero(~ok).tolist():          # a redraw: the single env's own loop
+            i = rows[r]
+            rng = self._rngs[i]
+            rng.bit_generator.state = self._saved[i]
+            self._draw(rng, m, self.values[i])
 
     def _draw(self, rng, m: int, out: np.ndarray | None = None) -> None:
         env = self._env

@@ -22,6 +22,7 @@ threads, for small batches. The physics core: no gym here.
 
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from .codes import BUDGET, FIXED, LAUNCH, NOT_FIXED, TRUNCATED
@@ -29,7 +30,7 @@ from .disc_flight import disc_energy, spin_rates
 from .disc_impact import locked_energy, outcome_3d
 from .disc_kernel import init_state_3d, next_event_3d
 from .disc_params import (C_EVENTS, C_IMPACTS, D_NX, D_NY, D_NZ, D_T, D_TRAPPED, D_VX, D_VY, D_VZ, D_Z,
-                          Q_BETA, Q_I1, Q_I3)
+                          N_DCOUNTERS, N_DSTATE, Q_BETA, Q_I1, Q_I3)
 
 # rows of the info table (float64, (N_INFO, n)); counts, codes and flags are exact in float64
 I_TIME, I_TILT, I_IMPACTS, I_EVENTS, I_EVENT, I_UNDECIDED = range(6)
@@ -134,3 +135,16 @@ def start_batch_3d(states, counters, launches, params, obs, info):
     for i in range(states.shape[0]):
         _start(states[i], counters[i], launches[i], params)
         _observe(obs, info, i, states[i], counters[i], LAUNCH, params)
+
+
+@njit(cache=True)
+def launch_energies(launches, params):
+    """E (``disc_energy``) of the state ``init_state_3d`` makes from each row of ``launches``
+    (n, N_LAUNCH): the single env's energy check of a drawn launch, for many at once."""
+    out = np.empty(launches.shape[0])
+    state = np.zeros(N_DSTATE)
+    counters = np.zeros(N_DCOUNTERS, np.int64)
+    for i in range(launches.shape[0]):
+        _start(state, counters, launches[i], params)
+        out[i] = disc_energy(state, params[Q_I1], params[Q_I3])
+    return out

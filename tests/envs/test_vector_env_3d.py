@@ -69,18 +69,26 @@ def test_one_sub_env():
     ref.close()
 
 
-def test_draws_ahead_are_the_next_single_env_launches_and_rewind():
+@pytest.mark.parametrize("e_max", [None, 6.5], ids=["bound", "redraws"])
+def test_draws_ahead_are_the_next_single_env_launches_and_rewind(e_max):
+    # the vectorised fill equals the single env's launch-by-launch draw_launch; with the energy
+    # bound lowered to 6.5 (Z_d ~ U[4, 8]) about half the launches are redrawn, which the
+    # fill hands back to the single env's own loop for the rows concerned
     env = CoinToss3DEnv(**LAWS)
-    rngs = [np.random.default_rng(5)]
+    if e_max is not None:
+        env._e_max = e_max
+    rngs = [np.random.default_rng(5 + i) for i in range(3)]
     draws = _LaunchDraws3D(env, rngs, m=6)
-    draws.fill([0])
-    ref = np.random.default_rng(5)
-    env.np_random = ref                  # the single env's draws, launch by launch
-    assert draws.values[0].tolist() == [list(_launch_row(env._draw()[0])) for _ in range(6)]
+    draws.fill([0, 1, 2])
+    for i in range(3):
+        env.np_random = ref = np.random.default_rng(5 + i)       # the single env's draws
+        assert draws.values[i].tolist() == [list(_launch_row(env._draw()[0])) for _ in range(6)]
+        assert rngs[i].bit_generator.state == ref.bit_generator.state
+    if e_max is not None:
+        assert np.all(draws.values[:, :, dv.L_Z] < 6.5)
     draws.pos[0] = 2
     draws.rewind(0)
-    ref = np.random.default_rng(5)
-    env.np_random = ref
+    env.np_random = ref = np.random.default_rng(5)
     env._draw()
     env._draw()
     assert rngs[0].bit_generator.state == ref.bit_generator.state
