@@ -29,6 +29,8 @@ from .vector import _LaunchDraws, _int_seeds, _object_rows
 _EVENT_ARRAY = np.array(_EVENT_LABELS, dtype=object)                 # by event code
 _OUTCOME_ARRAY = np.array(["heads", "tails", "edge", "truncated"], dtype=object)   # by outcome code
 _SERIAL_BELOW = 2 * dv.CHUNK   # fewer sub-envs than this step in the calling thread
+_STEPS = {True: ("disc_vector.step_serial_3d", dv.step_serial_3d),
+          False: ("disc_vector.step_batch_3d", dv.step_batch_3d)}
 _DRAWS_AHEAD = 2               # launches drawn ahead per sub-env (see _LaunchDraws3D)
 
 
@@ -191,16 +193,15 @@ class CoinToss3DVectorEnv(VectorEnv):
         if self._states is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(actions)
-        if a.shape != (self.num_envs,) or not np.all(a == 0):
+        if a.shape != (self.num_envs,) or a.any():
             raise ValueError(f"actions must be {self.num_envs} zeros (Discrete(1) per sub-env), got {actions!r}")
         n = self.num_envs
         obs, table = np.empty((n, dv.N_OBS)), np.empty((dv.N_INFO, n))
         final_obs, final_table = np.empty((n, dv.N_OBS)), np.empty((dv.N_INFO, n))
         codes = np.empty(n, np.int8)
-        serial = n < _SERIAL_BELOW
-        first_call(f"disc_vector.step.{serial}", dv.step_serial_3d if serial else dv.step_batch_3d, self._states, self._counters, self._env._params,
-                   self._env._max_events, self._draws.values, self._draws.pos, obs, table, final_obs,
-                   final_table, codes)
+        key, step = _STEPS[n < _SERIAL_BELOW]
+        first_call(key, step, self._states, self._counters, self._env._params, self._env._max_events,
+                   self._draws.values, self._draws.pos, obs, table, final_obs, final_table, codes)
         ended = codes != NOT_FIXED
         truncations = codes == TRUNCATED
         terminations = ended & ~truncations
