@@ -137,13 +137,74 @@ class SceneSampler:
         return out
 
 
-class SceneIndicator:
-    """``simulate(theta) -> bool``: edge landings of the scene dropped at the angles theta.
+_GOLDEN = 0x9E3779B97F4A7C15
+_MASK64 = (1 << 64) - 1
 
-    The importance sampler's target is theta_d ~ U[0, pi/2]: the mirror theta -> pi - theta
-    swaps heads and tails and keeps edges, so it has the P_e of U[0, pi) — which needs a
-    uniform scene with omega_d = 0 (checked by ``estimate``). ``evaluate`` / ``fold`` carry
-    the counts back from a worker, as for ``SceneSampler``.
+
+def hash_uniforms(x, k: int) -> np.ndarray:
+    """(len(x), k) numbers in (0, 1), a fixed function of the float64 bits of x (SplitMix64).
+
+    Column j is SplitMix64's output for the state bits(x) + (j + 1) * golden gamma, its top
+    53 bits plus one half ulp: a full-period 64-bit mix, so distinct x give unrelated
+    values and the columns are unrelated to each other. The importance sampler of a 3D
+    scene draws only its axis variable x; the launch's other random numbers (the tilt,
+    the azimuth, the angular-velocity spread) are these, so that ``simulate(x)`` stays
+    deterministic in x, as ``stats.proposals`` requires, whatever executor runs it.
+    """
+    bits = np.ascontiguousarray(x, dtype=np.float64).view(np.uint64)
+    out = np.empty((bits.shape[0], k))
+    for j in range(k):
+        z = bits + np.uint64(((j + 1) * _GOLDEN) & _MASK64)
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        z = z ^ (z >> np.uint64(31))
+        out[:, j] = ((z >> np.uint64(11)).astype(np.float64) + 0.5) * 2.0 ** -53
+    return out
+
+
+def importance_range(scene) -> tuple[float, float, bool]:
+    """(lo, hi, folded): the importance sampler's variable x ~ U(lo, hi) for a scene.
+
+    2D and planar 3D scenes: theta_d folded onto [0, pi/2] by the mirror theta -> pi - theta
+    (it swaps heads and tails and keeps edges). Other 3D scenes: theta_d on [0, pi) (axis
+    in the tilted vertical plane; no fold, since spin and the spread break the mirror) or,
+    for orientation "sphere", the axis' z component n_z on [-1, 1] (uniform on the sphere).
+    """
+    if scene.disc is None or scene.disc.planar:
+        return 0.0, 0.5 * math.pi, True
+    if scene.disc.orientation == "sphere":
+        return -1.0, 1.0, False
+    return 0.0, math.pi, False
+
+
+def _hashed_launches(scene, x):
+    """(z, v, n, omega) of a non-planar 3D scene's launches with axis variable x
+    (``importance_range``), the other random numbers from ``hash_uniforms(x)``: the
+    launches of ``scene3d.draw_launches`` with those numbers in place of its generator's."""
+    from scipy.special import ndtri
+
+    from . import scene3d
+    spec, la = scene.disc, scene.launch
+    u = hash_uniforms(x, 4)
+    axis = (x, 2.0 * math.pi * u[:, 0]) if spec.orientation == "sphere" else (x,)
+    psi = spec.tilt * ndtri(u[:, 0]) if spec.orientation == "tilt" and spec.tilt > 0.0 else None
+    spread = spec.omega_sd * ndtri(u[:, 1:4]) if spec.omega_sd > 0.0 else None
+    laws = (scene.z_drop, la.v_drop, la.omega_drop)
+    return scene3d._assemble(spec, x.shape[0], axis, laws, psi, spread)
+
+
+class SceneIndicator:
+    """``simulate(x) -> bool``: edge landings of the scene's tosses at the values x of the
+    importance sampler's variable (``importance_range``).
+
+    2D and planar 3D scenes: dropped at the angles theta = x; the target x ~ U[0, pi/2]
+    has the P_e of U[0, pi) by the mirror symmetry — which needs a uniform scene with
+    omega_d = 0 (checked by ``estimate``). Other 3D scenes: x is the axis variable and the
+    launch's other random numbers are a fixed function of x (``hash_uniforms``), so the
+    indicator is deterministic and its mean over x ~ U(lo, hi) is the scene's P_e (up to
+    the hash's departure from independence, far below any sampling error: the mean over
+    x runs over ~10^16 float64 values, each with its own draw). ``evaluate`` / ``fold``
+    carry the counts back from a worker, as for ``SceneSampler``.
     """
 
     def __init__(self, scene, counter=None):
@@ -154,9 +215,16 @@ class SceneIndicator:
         theta = np.ascontiguousarray(theta, dtype=np.float64)
         counts: dict = {}
         out = np.empty(theta.shape[0], dtype=bool)
+        hashed = self.scene.disc is not None and not self.scene.disc.planar
         for start in range(0, theta.shape[0], BATCH):
-            out[start:start + BATCH] = _edges(self.scene, _fixed_launch(self.scene, theta[start:start + BATCH]),
-                                              counts)
+            x = theta[start:start + BATCH]
+            if hashed:
+                from . import scene3d
+                res = scene3d.run_launches(self.scene, *_hashed_launches(self.scene, x))
+                _count(counts, x.shape[0], np.count_nonzero(res.edge), np.count_nonzero(res.truncated))
+                out[start:start + BATCH] = res.edge
+            else:
+                out[start:start + BATCH] = _edges(self.scene, _fixed_launch(self.scene, x), counts)
         return out, counts
 
     fold = SceneSampler.fold
@@ -304,21 +372,25 @@ def _importance(scene, counter, *, seed, rel_precision, confidence, max_tosses, 
 
     from stats import importance
     from .scenes import _PAPER_THETA
-    if scene.disc is not None and not scene.disc.planar:
-        raise ValueError("method 'importance' draws theta_d only: a 3D scene needs disc.orientation = "
-                         "'plane' with no extra angular velocity")
-    if scene.launch.theta != _PAPER_THETA or not scene.fixed_launch or scene.launch.omega_drop != 0.0:
+    lo, hi, folded = importance_range(scene)
+    if folded and (scene.launch.theta != _PAPER_THETA or not scene.fixed_launch
+                   or scene.launch.omega_drop != 0.0):
         raise ValueError("method 'importance' folds theta_d onto [0, pi/2] by the mirror symmetry; "
                          "it needs theta_d uniform on [0, pi), fixed z_drop and v_drop, and omega_drop = 0")
+    if not folded and (not scene.fixed_launch or (scene.disc.orientation != "sphere"
+                                                  and scene.launch.theta != _PAPER_THETA)):
+        raise ValueError("method 'importance' on a 3D scene draws only the axis (theta_d uniform on "
+                         "[0, pi), or n_z for orientation 'sphere'); it needs fixed z_drop, v_drop "
+                         "and omega_drop")
     simulate = SceneIndicator(scene, counter)
     cpu0 = time.process_time()
-    proposal = importance.cross_entropy_fit(simulate, lo=0.0, hi=0.5 * math.pi, bins=bins, pilot=pilot,
+    proposal = importance.cross_entropy_fit(simulate, lo=lo, hi=hi, bins=bins, pilot=pilot,
                                        iterations=pilot_iterations, lam=lam, seed=[seed, 1])
     pilot_cpu = time.process_time() - cpu0
     pilot_tosses = counter.tosses
     cpu0 = time.process_time()
     plain_rng = np.random.default_rng([seed, 3])
-    SceneIndicator(scene)(plain_rng.uniform(0.0, 0.5 * math.pi, pilot))
+    SceneIndicator(scene)(plain_rng.uniform(lo, hi, pilot))
     plain_cpu_per_toss = (time.process_time() - cpu0) / pilot
     est = importance.importance_sequential(simulate, proposal, seed=[seed, 2], rel_precision=rel_precision,
                                       confidence=confidence, max_tosses=max_tosses,

@@ -63,8 +63,6 @@ def test_estimate_runs_on_a_3d_scene_and_counts_truncation():
     est, counter = estimate(Scene.load("nut-GH-15cm-3d"), "plain", seed=3, tosses=5000)
     p = est.p_edge
     assert counter.tosses == 5000 and 0.0 < p < 0.2
-    with pytest.raises(ValueError, match="importance"):
-        estimate(Scene.load("nickel-3d"), "importance", seed=0)
 
 
 def test_cli_simulate_estimate_bench_on_3d_scenes(capsys, tmp_path):
