@@ -103,8 +103,6 @@ def check_scene(scene) -> None:
     from .scenes import PowerLaw
     if isinstance(scene.floor.gamma, PowerLaw):
         raise ValueError("floor.gamma: the 3D disc takes a constant gamma (the power law is 2D only)")
-    if scene.floor.mu > 0.0:
-        raise ValueError("floor.mu: friction is not modelled for the 3D disc (frictionless only)")
     if scene.rules.stop != "energy":
         raise ValueError("rules.stop: the 3D disc has the energy stop rule only (docs/disc3d.md)")
     if scene.rules.cusp != "paper":
@@ -154,7 +152,7 @@ def draw_launches(scene, m: int, rng: np.random.Generator):
 def run_launches(scene, z, v, n, omega):
     """``run_batch_3d`` of a 3D scene on given launch arrays."""
     from .physics.disc_simulate import run_batch_3d
-    return run_batch_3d(disc_of(scene), z, v, n, omega, scene.numerics(), check=False)
+    return run_batch_3d(disc_of(scene), z, v, n, omega, scene.numerics(), check=False, mu=scene.floor.mu)
 
 
 def simulate(scene, m: int, rng: np.random.Generator):
@@ -187,7 +185,7 @@ def trajectory(scene, theta_drop: float | None = None):
     else:
         z, v, n, om = draw_launches(scene, 1, np.random.default_rng(0))
         launch = Launch3D(float(z[0]), tuple(n[0]), tuple(v[0]), tuple(om[0]))
-    return trajectory_3d(disc_of(scene), launch, scene.numerics())
+    return trajectory_3d(disc_of(scene), launch, scene.numerics(), mu=scene.floor.mu)
 
 
 _MT = "Murray & Teare, Phys. Rev. E 48, 2547 (1993)"

@@ -61,12 +61,19 @@ def locked_energy(state, params):
 
 
 @njit(cache=True, inline="always")
-def fixed_3d(state, params):
+def fixed_3d(state, params, friction=0):
     """The stop rule: E - locked_energy < 1, so neither alpha* = pi/2 -+ beta can be reached
     (the centre would need height 1 there). Reduces to the paper's E < 1 in the planar case.
-    Also fixed: a slide trapped between two turning points (``disc_slide``: periodic for ever)."""
+    Also fixed: a slide trapped between two turning points (``disc_slide``: periodic for ever).
+
+    With ``friction`` (impacts no longer conserve v_h, L_z, omega3, so nothing stays locked)
+    the plain rule: the total energy (every kinetic term) E < 1, the least energy of the
+    edge-basin boundary configuration (centre at g(alpha*) = 1, at rest; docs/disc3d.md).
+    """
     if state[D_TRAPPED] != 0.0:
         return True
+    if friction:
+        return disc_energy(state, params[Q_I1], params[Q_I3]) < 1.0
     return disc_energy(state, params[Q_I1], params[Q_I3]) - locked_energy(state, params) < 1.0
 
 

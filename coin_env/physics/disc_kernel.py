@@ -8,17 +8,18 @@ Units: m = g = 1, half-diagonal 1. See docs/disc3d.md for the model and its proo
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import literally, njit, prange
 
 from .codes import BUDGET, FIXED, FLIGHT, IMPACT, LAUNCH, SLIDE_START, SLIDING, TRUNCATED
 from .disc_flight import (advance_3d, checked_window, circle_root, cross_z, curvature_3d, disc_energy,
                           disc_frame, drop_to_unit_height_3d, renormalise, spin_rates)
+from .disc_friction import disc_friction_impulse
 from .disc_impact import (body_derivatives, disc_impulse, fixed_3d, lowest_derivatives,
                           outcome_3d)
 from .disc_params import (C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, D_CONTACT, D_LX, D_LY, D_LZ,
                           D_MODE, D_NX, D_NY, D_NZ, D_T, D_TRAPPED, D_TURN_A, D_VX, D_VY, D_VZ, D_X, D_Y, D_Z,
                           N_DCOUNTERS, N_DSTATE, Q_BETA, Q_CONTACT_TOL, Q_GAMMA, Q_H, Q_I1, Q_I3,
-                          Q_MAX_ITER, Q_R, Q_SLIDE_TOL)
+                          Q_MAX_ITER, Q_MU, Q_R, Q_SLIDE_TOL)
 from .disc_slide import slide_3d
 from .flight import corner_lifts, lift_window, next_root
 
@@ -51,7 +52,7 @@ def init_state_3d(state, counters, z, vx, vy, vz, nx, ny, nz, wx, wy, wz, i1, i3
 
 
 @njit(cache=True)
-def _flight_3d(state, counters, params):
+def _flight_3d(state, counters, params, friction=0):
     """Fly to the next contact (Case 1 / Case 2 of Sec. II, in 3D) and resolve it.
 
     Each Case-2 step is the smaller of the two rim circles' lower-bound roots
@@ -66,12 +67,19 @@ def _flight_3d(state, counters, params):
     strikes alone, the face centre if all approach alike; the axis horizontal
     (both circles touch): the faster circle's point strikes alone, the midpoint of the
     segment if both approach alike. The paper's cusp rule is the planar case of this.
+
+    ``friction`` (a compile-time literal): 1 adds the Coulomb impulse
+    (``disc_friction.disc_friction_impulse``) after each normal impulse, and u_rest then
+    scales with the total energy (as the 2D friction kernel's); the slide's entry stays the
+    frictionless plastic impulse (docs/disc3d.md, friction).
     """
     h, r, i1, i3 = params[Q_H], params[Q_R], params[Q_I1], params[Q_I3]
     tol = params[Q_CONTACT_TOL]
     max_iter = int(params[Q_MAX_ITER])
     vx, vy = state[D_VX], state[D_VY]
     e_scale = disc_energy(state, i1, i3) - 0.5 * (vx * vx + vy * vy)
+    if friction:
+        e_scale = disc_energy(state, i1, i3)            # v_h is no longer conserved: the total
     vrest = params[Q_SLIDE_TOL] * math.sqrt(2.0 * max(e_scale, 0.0))
     for _ in range(max_iter):
         counters[C_ITERATIONS] += 1
@@ -151,7 +159,9 @@ def _flight_3d(state, counters, params):
                 hit = 2
             state[D_CONTACT] = hit
             if hit_u < -vrest:
-                disc_impulse(state, hrx, hry, hit_u, params[Q_GAMMA], i1, i3)
+                pn = disc_impulse(state, hrx, hry, hit_u, params[Q_GAMMA], i1, i3)
+                if friction:
+                    disc_friction_impulse(state, hrx, hry, hrz, pn, params[Q_MU], i1, i3)
                 state[D_TURN_A] = -1.0                  # energy lost: no periodic tilt yet
                 counters[C_IMPACTS] += 1
                 return IMPACT
@@ -164,17 +174,27 @@ def _flight_3d(state, counters, params):
 
 
 @njit(cache=True)
-def next_event_3d(state, counters, params):
+def next_event_3d(state, counters, params, friction=0):
     """Advance a toss to its next event and return its code (codes.py).
 
-    FIXED (the stop rule ``disc_impact.fixed_3d``) leaves the state unchanged.
+    FIXED (the stop rule ``disc_impact.fixed_3d``) leaves the state unchanged. ``friction``
+    defaults to the frictionless floor (a numba ``Omitted`` constant, as the 2D
+    ``kernel.next_event``'s flags); 1 (a literal) adds Coulomb friction at impacts, with
+    mu = params[Q_MU], and the plain energy stop rule.
     """
-    if fixed_3d(state, params):
+    if fixed_3d(state, params, friction):
         return FIXED
     counters[C_EVENTS] += 1
     if state[D_MODE] != FLIGHT:
         return slide_3d(state, counters, params)
-    return _flight_3d(state, counters, params)
+    return _flight_3d(state, counters, params, friction)
+
+
+@njit(cache=True)
+def next_event_3d_fx(state, counters, params, friction):
+    """``next_event_3d`` with ``friction`` forced to a compile-time literal (Python callers)."""
+    friction = literally(friction)
+    return next_event_3d(state, counters, params, friction)
 
 
 @njit(cache=True, inline="always")
@@ -187,21 +207,21 @@ def _record(log, n, state, event, params):
 
 
 @njit(cache=True)
-def toss_3d(state, counters, params, max_events, log):
+def toss_3d(state, counters, params, max_events, log, friction=0):
     """Run one toss until the outcome is fixed or the budget is spent.
 
     ``log`` is (m, N_GLOG): row 0 the launch, row n the n-th event while rows remain.
     Returns (outcome code, rows written); TRUNCATED if ``max_events`` events or one
-    search's ``max_iter`` iterations ran out.
+    search's ``max_iter`` iterations ran out. ``friction`` as in ``next_event_3d``.
     """
     rows = 0
     if log.shape[0] > 0:
         _record(log, 0, state, LAUNCH, params)
         rows = 1
     while True:
-        if counters[C_EVENTS] >= max_events and not fixed_3d(state, params):
+        if counters[C_EVENTS] >= max_events and not fixed_3d(state, params, friction):
             return TRUNCATED, rows
-        event = next_event_3d(state, counters, params)
+        event = next_event_3d(state, counters, params, friction)
         if rows < log.shape[0]:
             _record(log, rows, state, event, params)
             rows += 1
@@ -213,18 +233,34 @@ def toss_3d(state, counters, params, max_events, log):
             return TRUNCATED, rows
 
 
+@njit(cache=True)
+def toss_3d_fx(state, counters, params, max_events, log, friction):
+    """``toss_3d`` with ``friction`` forced to a compile-time literal (scene traces)."""
+    friction = literally(friction)
+    return toss_3d(state, counters, params, max_events, log, friction)
+
+
 N_BATCH_COUNTS_3D = 6   # impacts, slides, liftoffs, cusps, turns, events
 N_FINAL_3D = 7          # t, z, v_z, n_x, n_y, n_z, trapped (disc_params.D_TRAPPED)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def toss_batch_3d(z, v, n, omega, params, max_events):
-    """Run len(z) tosses in parallel (chunks of 256 per thread task).
+    """Run len(z) tosses of the frictionless disc in parallel: ``toss_batch_3d_fx`` with friction 0.
 
     ``v``, ``n``, ``omega``: (m, 3) launch velocity, axis and angular velocity. Returns
     outcomes (int8, (m,)), counters (int32, (m, 6): impacts, slides, lift-offs, cusps,
     turning points, events) and final states (float64, (m, 7): t, z, v_z, n, trapped).
     """
+    return toss_batch_3d_fx(z, v, n, omega, params, max_events, 0)
+
+
+@njit(cache=True, parallel=True)
+def toss_batch_3d_fx(z, v, n, omega, params, max_events, friction):
+    """Run len(z) tosses in parallel (chunks of 256 per thread task), specialised on the
+    ``friction`` literal (0: frictionless, 1: Coulomb friction at impacts). Returns as
+    ``toss_batch_3d``."""
+    friction = literally(friction)
     m = z.shape[0]
     outcomes = np.empty(m, np.int8)
     counts = np.empty((m, N_BATCH_COUNTS_3D), np.int32)
@@ -239,7 +275,7 @@ def toss_batch_3d(z, v, n, omega, params, max_events):
         for i in range(ic * chunk, min(m, (ic + 1) * chunk)):
             init_state_3d(state, counters, z[i], v[i, 0], v[i, 1], v[i, 2], n[i, 0], n[i, 1],
                           n[i, 2], omega[i, 0], omega[i, 1], omega[i, 2], i1, i3)
-            res, _ = toss_3d(state, counters, params, max_events, no_log)
+            res, _ = toss_3d(state, counters, params, max_events, no_log, friction)
             outcomes[i] = res
             for j in range(4):
                 counts[i, j] = counters[C_IMPACTS + j]

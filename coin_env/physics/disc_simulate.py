@@ -3,6 +3,7 @@ with its event trace (``trajectory_3d``). Both call ``disc_kernel.toss_3d``."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,7 +14,7 @@ from .disc_params import (C_CUSPS, C_IMPACTS, C_ITERATIONS, C_LIFTOFFS, C_SLIDES
                           N_DCOUNTERS, N_DSTATE, Disc, Launch3D, pack_3d)
 from .jitcache import first_call
 from .params import Numerics
-from .simulate import BatchResult
+from .simulate import BatchResult, _fx_entry
 
 
 @dataclass(frozen=True)
@@ -63,12 +64,32 @@ def launch_arrays(disc: Disc, z, v, n, omega, check: bool = True):
     return zz, vv, nn, ww
 
 
+def _friction_flag(mu, friction):
+    mu = float(mu)
+    if not (math.isfinite(mu) and mu >= 0.0):
+        raise ValueError(f"mu must be a finite number >= 0, got {mu!r}")
+    flag = (1 if mu > 0.0 else 0) if friction is None else int(friction)
+    if flag not in (0, 1):
+        raise ValueError(f"friction must be 0 or 1, got {friction!r}")
+    return mu, flag
+
+
 def run_batch_3d(disc: Disc, z, v, n, omega, numerics: Numerics = Numerics(),
-                 check: bool = True) -> BatchResult3D:
-    """Toss once per row of ``n`` ((m, 3) axes); ``z`` scalar or (m,), ``v``/``omega`` (3,) or (m, 3)."""
+                 check: bool = True, mu: float = 0.0, friction: int | None = None) -> BatchResult3D:
+    """Toss once per row of ``n`` ((m, 3) axes); ``z`` scalar or (m,), ``v``/``omega`` (3,) or (m, 3).
+
+    ``mu`` > 0: Coulomb friction at impacts (``disc_friction``), the kernel's friction flag 1;
+    ``friction`` forces the flag (1 with mu = 0 runs the friction kernel on a frictionless floor).
+    """
+    mu, flag = _friction_flag(mu, friction)
     zz, vv, nn, ww = launch_arrays(disc, z, v, n, omega, check)
-    out, counts, final = first_call("toss_batch_3d", dk.toss_batch_3d, zz, vv, nn, ww,
-                                    pack_3d(disc, numerics, with_time=False), numerics.max_events)
+    params = pack_3d(disc, numerics, with_time=False, mu=mu)
+    if flag:
+        args = (zz, vv, nn, ww, params, numerics.max_events)
+        out, counts, final = _fx_entry(dk.toss_batch_3d_fx, args, (1,))(*args, 1)
+    else:
+        out, counts, final = first_call("toss_batch_3d", dk.toss_batch_3d, zz, vv, nn, ww, params,
+                                        numerics.max_events)
     return BatchResult3D(out, counts[:, 0], counts[:, 1], counts[:, 2], counts[:, 3], counts[:, 5],
                          final, counts[:, 4])
 
@@ -134,14 +155,20 @@ def new_state_3d(disc: Disc, launch: Launch3D):
     return state, counters
 
 
-def trajectory_3d(disc: Disc, launch: Launch3D, numerics: Numerics = Numerics()) -> Trajectory3D:
+def trajectory_3d(disc: Disc, launch: Launch3D, numerics: Numerics = Numerics(), mu: float = 0.0,
+                  friction: int | None = None) -> Trajectory3D:
     """Run one toss through ``disc_kernel.toss_3d`` with a full trace (slide times and azimuths
-    integrated)."""
+    integrated). ``mu``, ``friction`` as in ``run_batch_3d``."""
+    mu, flag = _friction_flag(mu, friction)
     launch.check(disc)
     state, counters = new_state_3d(disc, launch)
     log = np.empty((numerics.max_events + 2, dk.N_GLOG))
-    code, rows = first_call("toss_3d", dk.toss_3d, state, counters, pack_3d(disc, numerics),
-                            numerics.max_events, log)
+    params = pack_3d(disc, numerics, mu=mu)
+    if flag:
+        args = (state, counters, params, numerics.max_events, log)
+        code, rows = _fx_entry(dk.toss_3d_fx, args, (1,))(*args, 1)
+    else:
+        code, rows = first_call("toss_3d", dk.toss_3d, state, counters, params, numerics.max_events, log)
     log = log[:rows]
     return Trajectory3D(disc, launch, Outcome(int(code)), log[:, :13].copy(),
                         log[:, dk.G_EVENT].astype(np.int8), log[:, dk.G_CONTACT].astype(np.int8),
