@@ -224,6 +224,23 @@ PRESETS_3D = {
                                               "the MuJoCo comparison of issue 13",
         "body": {"beta": 0.23}, "floor": {"gamma": 0.4}, "launch": {"z_drop": 22.0},
         "disc": {"orientation": "sphere"}},
+    # Coulomb friction at impacts (disc_friction.py), mu = 0.3 of the 2D friction presets
+    # (vulovic-prange, the docs/scenes.md friction table); the slides stay frictionless
+    "nickel-3d-mu": {
+        "name": "nickel-3d-mu", "citation": f"{_MT}, Sec. IV nickel as nickel-3d (tilt 0.05 rad, angular-"
+                                            "velocity spread 0.05) with Coulomb friction mu = 0.3 at impacts",
+        "body": _NICKEL_BODY, "floor": {"gamma": 0.4, "mu": 0.3}, "launch": {"z_drop": 1e4},
+        "disc": {"orientation": "tilt", "tilt": 0.05, "omega_sd": 0.05}},
+    "nickel-3d-sphere-mu": {
+        "name": "nickel-3d-sphere-mu", "citation": f"{_MT}, Sec. IV nickel as nickel-3d-sphere (axis uniform "
+                                                   "on the sphere, spread 0.05) with friction mu = 0.3 at impacts",
+        "body": _NICKEL_BODY, "floor": {"gamma": 0.4, "mu": 0.3}, "launch": {"z_drop": 1e4},
+        "disc": {"orientation": "sphere", "omega_sd": 0.05}},
+    "nut-GH-15cm-3d-mu": {
+        "name": "nut-GH-15cm-3d-mu", "citation": f"{_MT}, Tables I-II nut G,H dropped 15 cm as nut-GH-15cm-3d "
+                                                 "(axis uniform on the sphere) with friction mu = 0.3 at impacts",
+        "body": {"beta": 0.23}, "floor": {"gamma": 0.4, "mu": 0.3}, "launch": {"z_drop": 22.0},
+        "disc": {"orientation": "sphere"}},
 }
 
 

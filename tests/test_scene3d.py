@@ -37,8 +37,6 @@ def test_bad_disc_fields_name_the_field(disc, msg):
 
 
 def test_what_the_3d_disc_does_not_model_is_rejected():
-    with pytest.raises(ValueError, match="floor.mu"):
-        Scene.from_dict({"body": {"beta": 0.1}, "launch": {"z_drop": 1e4}, "floor": {"mu": 0.2}, "disc": {}})
     with pytest.raises(ValueError, match="rules.stop"):
         Scene.from_dict({"body": {"beta": 0.1}, "launch": {"z_drop": 1e4}, "rules": {"stop": "rest"}, "disc": {}})
 

@@ -212,7 +212,7 @@ def lowest_height_at(state, t, sg, h, r, i1):
 
 
 @njit(cache=True)
-def checked_window(state, t_safe, t_step, sg, h, r, i1):
+def checked_window(state, t_safe, t_step, sg, h, r, i1, level=0.0):
     """Shorten a lift-window step that would carry circle ``sg`` through the floor.
 
     Off the plane the lift window (2D ``lift_window`` on the lowest point's derivatives,
@@ -220,7 +220,9 @@ def checked_window(state, t_safe, t_step, sg, h, r, i1):
     beyond ``t_safe`` (the rigorous F-root) is checked on 16 points of the exact lowest
     height; at the first point at or below the floor the step ends at the sample before
     it, and a failure at the first sample refines the window 16-fold (up to 12 times).
-    Returns the step. Sampling, not a proof: named in docs/disc3d.md.
+    Returns the step. Sampling, not a proof: named in docs/disc3d.md. ``level`` is the
+    height counted as through the floor (0; the friction kernel passes -contact_tol, so a
+    point that starts a round-off below the floor and rises does not stall the search).
     """
     span = t_step - t_safe
     for _ in range(12):
@@ -228,7 +230,7 @@ def checked_window(state, t_safe, t_step, sg, h, r, i1):
             return t_safe
         first_bad = 0
         for j in range(1, 17):
-            if lowest_height_at(state, t_safe + span * j / 16.0, sg, h, r, i1) <= 0.0:
+            if lowest_height_at(state, t_safe + span * j / 16.0, sg, h, r, i1) <= level:
                 first_bad = j
                 break
         if first_bad == 0:

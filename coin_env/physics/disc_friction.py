@@ -81,7 +81,7 @@ def disc_friction_impulse(state, rx, ry, rz, pn, mu, i1, i3):
     px = -(kyy * wx - kxy * wy) / det
     py = -(kxx * wy - kxy * wx) / det
     lim = mu * pn
-    size = math.sqrt(px * px + py * py)
+    size = math.hypot(px, py)                       # no underflow: mu = 0 never sticks on a tiny P_t
     if not size <= lim:
         sc = lim / size                             # radially onto the cone |P_t| = mu pn
         px *= sc

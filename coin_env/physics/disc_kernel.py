@@ -70,8 +70,9 @@ def _flight_3d(state, counters, params, friction=0):
 
     ``friction`` (a compile-time literal): 1 adds the Coulomb impulse
     (``disc_friction.disc_friction_impulse``) after each normal impulse, and u_rest then
-    scales with the total energy (as the 2D friction kernel's); the slide's entry stays the
-    frictionless plastic impulse (docs/disc3d.md, friction).
+    scales with the total energy (as in the 2D friction kernel: friction can turn horizontal
+    motion into rotation); the slide's entry stays the frictionless plastic impulse
+    (docs/disc3d.md, friction).
     """
     h, r, i1, i3 = params[Q_H], params[Q_R], params[Q_I1], params[Q_I3]
     tol = params[Q_CONTACT_TOL]
@@ -128,6 +129,12 @@ def _flight_3d(state, counters, params, friction=0):
                     u = b0 - r * p
                     d2, jerk = lowest_derivatives(state, params, sg, wx, wy, wz, os_)
                 lifting = corner_lifts(d2, jerk, eps2)
+                if friction and lifting and q != 0.0 and u < 0.0 and params[Q_MU] > 0.0:
+                    # the sequential friction impulse can leave a lifting point approaching
+                    # slowly (|u| <= u_rest); off the plane the checked window cannot step
+                    # through that: it takes the resting point's plastic entry (a slide that
+                    # lifts off at once). In the plane the 2D window is kept, as in 2D.
+                    lifting = False
                 if a <= tol and (u < -vrest or (u <= vrest and not lifting)):
                     hits += 1
                     if hit < 0 or u < hit_u:            # the fastest approach goes first
@@ -146,7 +153,10 @@ def _flight_3d(state, counters, params, friction=0):
                     t_win = min(t_low, t_up)
                     if t_win > t:
                         if q != 0.0:                    # off the plane: check it (docs/disc3d.md)
-                            t_win = checked_window(state, t, t_win, sg, h, r, i1)
+                            if friction and params[Q_MU] > 0.0:
+                                t_win = checked_window(state, t, t_win, sg, h, r, i1, -tol)
+                            else:
+                                t_win = checked_window(state, t, t_win, sg, h, r, i1)
                         t = t_win
             else:
                 t = circle_root(a0, b0, c, r, s, p, q)  # Case 2, eq. (7) in 3D
