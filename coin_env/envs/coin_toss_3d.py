@@ -50,6 +50,9 @@ class CoinToss3DEnv(gym.Env):
         self.scene = Scene.load(scene)
         if self.scene.disc is None:
             raise ValueError("scene must have a [disc] section (a 3D scene), e.g. 'nickel-3d'")
+        if self.scene.floor.mu > 0.0:     # friction at impacts (disc_friction) runs in batches only
+            raise ValueError("floor.mu: CoinToss3D-v0 is frictionless; a 3D friction scene runs through "
+                             "coin-toss simulate/estimate (docs/disc3d.md)")
         if target not in _TARGETS:
             raise ValueError(f"target must be one of {', '.join(_TARGETS)}, got {target!r}")
         if render_mode not in (None, "rgb_array"):

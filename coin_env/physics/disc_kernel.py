@@ -69,18 +69,27 @@ def _flight_3d(state, counters, params, friction=0):
     segment if both approach alike. The paper's cusp rule is the planar case of this.
 
     ``friction`` (a compile-time literal): 1 adds the Coulomb impulse
-    (``disc_friction.disc_friction_impulse``) after each normal impulse, and u_rest then
-    scales with the total energy (as in the 2D friction kernel: friction can turn horizontal
-    motion into rotation); the slide's entry stays the frictionless plastic impulse
-    (docs/disc3d.md, friction).
+    (``disc_friction.disc_friction_impulse``) after each normal impulse while friction is
+    live (mu > 0 and no slide yet: the bouncing phase; docs/disc3d.md, friction), and u_rest
+    then scales with the total energy (as in the 2D friction kernel: friction can turn
+    horizontal motion into rotation). From the first slide start on the toss is the
+    frictionless kernel's.
     """
     h, r, i1, i3 = params[Q_H], params[Q_R], params[Q_I1], params[Q_I3]
     tol = params[Q_CONTACT_TOL]
     max_iter = int(params[Q_MAX_ITER])
     vx, vy = state[D_VX], state[D_VY]
     e_scale = disc_energy(state, i1, i3) - 0.5 * (vx * vx + vy * vy)
+    live = False
+    level = 0.0                                         # checked_window's floor
     if friction:
-        e_scale = disc_energy(state, i1, i3)            # v_h is no longer conserved: the total
+        live = counters[C_SLIDES] == 0 and params[Q_MU] > 0.0
+        if params[Q_MU] > 0.0:
+            # a point that starts a round-off below the floor and rises must not stall the
+            # checked window; seen only in the states friction leads to (docs/disc3d.md)
+            level = -tol
+        if live:
+            e_scale = disc_energy(state, i1, i3)        # v_h is not conserved: the total
     vrest = params[Q_SLIDE_TOL] * math.sqrt(2.0 * max(e_scale, 0.0))
     for _ in range(max_iter):
         counters[C_ITERATIONS] += 1
@@ -129,7 +138,7 @@ def _flight_3d(state, counters, params, friction=0):
                     u = b0 - r * p
                     d2, jerk = lowest_derivatives(state, params, sg, wx, wy, wz, os_)
                 lifting = corner_lifts(d2, jerk, eps2)
-                if friction and lifting and q != 0.0 and u < 0.0 and params[Q_MU] > 0.0:
+                if live and lifting and q != 0.0 and u < 0.0:
                     # the sequential friction impulse can leave a lifting point approaching
                     # slowly (|u| <= u_rest); off the plane the checked window cannot step
                     # through that: it takes the resting point's plastic entry (a slide that
@@ -153,10 +162,7 @@ def _flight_3d(state, counters, params, friction=0):
                     t_win = min(t_low, t_up)
                     if t_win > t:
                         if q != 0.0:                    # off the plane: check it (docs/disc3d.md)
-                            if friction and params[Q_MU] > 0.0:
-                                t_win = checked_window(state, t, t_win, sg, h, r, i1, -tol)
-                            else:
-                                t_win = checked_window(state, t, t_win, sg, h, r, i1)
+                            t_win = checked_window(state, t, t_win, sg, h, r, i1, level)
                         t = t_win
             else:
                 t = circle_root(a0, b0, c, r, s, p, q)  # Case 2, eq. (7) in 3D
@@ -170,7 +176,7 @@ def _flight_3d(state, counters, params, friction=0):
             state[D_CONTACT] = hit
             if hit_u < -vrest:
                 pn = disc_impulse(state, hrx, hry, hit_u, params[Q_GAMMA], i1, i3)
-                if friction:
+                if live:
                     disc_friction_impulse(state, hrx, hry, hrz, pn, params[Q_MU], i1, i3)
                 state[D_TURN_A] = -1.0                  # energy lost: no periodic tilt yet
                 counters[C_IMPACTS] += 1
@@ -183,16 +189,26 @@ def _flight_3d(state, counters, params, friction=0):
     return BUDGET
 
 
+@njit(cache=True, inline="always")
+def _fixed(state, counters, params, friction):
+    """The stop rule of ``disc_impact.fixed_3d``: the plain E < 1 while friction is live (mu > 0
+    and no slide yet), else E - locked < 1 (from the first slide on the floor is frictionless)."""
+    if friction:
+        if counters[C_SLIDES] == 0 and params[Q_MU] > 0.0:
+            return fixed_3d(state, params, 1)
+    return fixed_3d(state, params)
+
+
 @njit(cache=True)
 def next_event_3d(state, counters, params, friction=0):
     """Advance a toss to its next event and return its code (codes.py).
 
     FIXED (the stop rule ``disc_impact.fixed_3d``) leaves the state unchanged. ``friction``
     defaults to the frictionless floor (a numba ``Omitted`` constant, as the 2D
-    ``kernel.next_event``'s flags); 1 (a literal) adds Coulomb friction at impacts, with
-    mu = params[Q_MU], and the plain energy stop rule.
+    ``kernel.next_event``'s flags); 1 (a literal) adds Coulomb friction at the impacts of
+    the bouncing phase (mu = params[Q_MU]), with the plain energy stop rule while it lasts.
     """
-    if fixed_3d(state, params, friction):
+    if _fixed(state, counters, params, friction):
         return FIXED
     counters[C_EVENTS] += 1
     if state[D_MODE] != FLIGHT:
@@ -229,7 +245,7 @@ def toss_3d(state, counters, params, max_events, log, friction=0):
         _record(log, 0, state, LAUNCH, params)
         rows = 1
     while True:
-        if counters[C_EVENTS] >= max_events and not fixed_3d(state, params, friction):
+        if counters[C_EVENTS] >= max_events and not _fixed(state, counters, params, friction):
             return TRUNCATED, rows
         event = next_event_3d(state, counters, params, friction)
         if rows < log.shape[0]:

@@ -83,9 +83,9 @@ def run_batch_3d(disc: Disc, z, v, n, omega, numerics: Numerics = Numerics(),
     """
     mu, flag = _friction_flag(mu, friction)
     zz, vv, nn, ww = launch_arrays(disc, z, v, n, omega, check)
-    # friction couples the axis's azimuth to v_h: the slides must turn it (with_time), whereas
-    # without friction the symmetry about the vertical lets the batch skip that quadrature
-    params = pack_3d(disc, numerics, with_time=bool(flag), mu=mu)
+    # friction couples the axis's azimuth to v_h, but it acts only before the first slide, and
+    # only slides skip the azimuth (the symmetry about the vertical) when with_time is off
+    params = pack_3d(disc, numerics, with_time=False, mu=mu)
     if flag:
         args = (zz, vv, nn, ww, params, numerics.max_events)
         out, counts, final = _fx_entry(dk.toss_batch_3d_fx, args, (1,))(*args, 1)

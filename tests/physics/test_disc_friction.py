@@ -190,24 +190,31 @@ def test_energy_never_rises_and_the_disc_stays_above_the_floor_with_friction(par
     np.testing.assert_allclose(np.linalg.norm(s[:, 7:10], axis=1), 1.0, atol=1e-12)
     depth = disc.half_thickness * np.abs(s[:, 9]) + disc.radius * np.hypot(s[:, 7], s[:, 8])
     assert np.all(s[:, 3] - depth >= -1e-9)
-    if params[-1] > 0.0 and tr.event[-1] == Event.FIXED and tr.outcome != Outcome.TRUNCATED:
-        assert e[-1] < 1.0 or tr.turns > 0           # the plain stop rule (or a periodic tilt)
+    if params[-1] > 0.0 and tr.slides == 0 and tr.event[-1] == Event.FIXED:
+        assert e[-1] < 1.0                           # friction live to the end: the plain stop rule
 
 
 @settings(max_examples=40, **SLOW)
 @given(launch3d)
 def test_friction_kernel_at_mu_zero_is_the_frictionless_kernel(params):
-    # launched without sideways speed, which mu = 0 keeps at 0: u_rest is then the same (the
-    # friction kernel scales it with the total energy, the frictionless one without v_h^2/2)
-    params = params[:3] + ((0.0, 0.0),) + params[4:]
     _, a = _trace(params, mu=0.0, friction=0)
     _, b = _trace(params, mu=0.0, friction=1)
-    # bit for bit up to the frictionless stop; the plain rule E < 1 may run on (to the same basin)
-    k = len(a.time) - 1                              # a's last row is FIXED (or truncated)
-    assert np.array_equal(a.state[:k], b.state[:k])
-    assert [int(x) for x in a.event[:k]] == [int(x) for x in b.event[:k]]
-    if a.outcome != Outcome.TRUNCATED and b.outcome != Outcome.TRUNCATED:
-        assert a.outcome == b.outcome
+    assert np.array_equal(a.state, b.state) and np.array_equal(a.event, b.event)
+    assert a.outcome == b.outcome
+
+
+@settings(max_examples=40, **SLOW)
+@given(launch3d.filter(lambda p: p[-1] > 0.0))
+def test_friction_acts_in_the_bouncing_phase_only(params):
+    # from the first slide start on the toss is the frictionless kernel's: v_h, L_z and the
+    # axial spin are conserved from there (docs/disc3d.md: the contact phase is not modelled)
+    _, tr = _trace(params)
+    first = np.flatnonzero(tr.event == Event.SLIDE_START)
+    if first.size == 0:
+        return
+    s = tr.state[first[0]:]
+    assert np.abs(s[:, 4:6] - s[0, 4:6]).max() <= 1e-12 * (1 + np.abs(s[0, 4:6]).max())
+    assert np.abs(s[:, 12] - s[0, 12]).max() <= 1e-9 * (1 + abs(s[0, 12]))
 
 
 def _generic(params):
@@ -369,3 +376,9 @@ def test_friction_scene_runs_the_friction_kernel():
     with pytest.raises(ValueError, match="mu must be"):
         run_batch_3d(Disc(0.2, 0.4), 2.0, (0, 0, 0), [(0.0, 0.0, 1.0)], (0, 0, 0), mu=-1.0)
 
+
+
+def test_the_3d_env_rejects_a_friction_scene_with_a_one_line_error():
+    from coin_env.envs.coin_toss_3d import CoinToss3DEnv
+    with pytest.raises(ValueError, match="floor.mu"):
+        CoinToss3DEnv(scene="nickel-3d-mu")
