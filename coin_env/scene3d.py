@@ -17,6 +17,9 @@ omega). The section adds:
 ``i1`` / ``i3``
     the moments of inertia per unit mass (default: a uniform solid cylinder).
 
+``floor.mu`` > 0 adds Coulomb friction at the impacts of the bouncing phase
+(``physics/disc_friction.py``; docs/disc3d.md).
+
 Units: g = 1, m = 1, half-diagonal 1; rates in sqrt(g / half-diagonal).
 """
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from coin_env.physics import Coin
 from coin_env.physics.disc_params import Disc
-from coin_env.physics.disc_simulate import planar_launches, run_batch_3d
+from coin_env.physics.disc_simulate import planar_launches, random_planar_drops, run_batch_3d
 from coin_env.physics.simulate import run_batch_fx
 
 CONFIGS = [  # (beta, gamma, mu, Z_d max, |V_d| max, |omega_d| max)
@@ -29,12 +29,7 @@ CONFIGS = [  # (beta, gamma, mu, Z_d max, |V_d| max, |omega_d| max)
 def compare(beta, gamma, mu, z_max, v_max, om_max, n, seed):
     disc = Disc(beta, gamma)
     coin = Coin(beta, gamma, math.sqrt(disc.i1))
-    rng = np.random.default_rng(seed)
-    theta = rng.uniform(0.0, math.pi, n)
-    z = rng.uniform(1.0, z_max, n)
-    z = np.maximum(z, np.maximum(np.abs(np.sin(theta + beta)), np.abs(np.sin(theta - beta))) + 1e-9)
-    v = rng.uniform(-v_max, v_max, n)
-    om = rng.uniform(-om_max, om_max, n)
+    theta, z, v, om = random_planar_drops(beta, n, z_max, v_max, om_max, seed)
     t0 = time.perf_counter()
     r2 = run_batch_fx(coin, theta, z, v, om, friction=1, mu=mu)
     t1 = time.perf_counter()

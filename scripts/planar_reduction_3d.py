@@ -17,7 +17,7 @@ import numpy as np
 
 from coin_env.physics import Coin, run_batch
 from coin_env.physics.disc_params import Disc
-from coin_env.physics.disc_simulate import planar_launches, run_batch_3d
+from coin_env.physics.disc_simulate import planar_launches, random_planar_drops, run_batch_3d
 
 CONFIGS = [  # (beta, gamma, Z_d max, |V_d| max, |omega_d| max)
     (0.04, 0.4, 10.0, 0.0, 0.0), (0.1, 0.4, 10.0, 0.0, 0.0), (0.23, 0.4, 10.0, 1.0, 2.0),
@@ -27,12 +27,7 @@ CONFIGS = [  # (beta, gamma, Z_d max, |V_d| max, |omega_d| max)
 def compare(beta, gamma, z_max, v_max, om_max, n, seed):
     disc = Disc(beta, gamma)
     coin = Coin(beta, gamma, math.sqrt(disc.i1))
-    rng = np.random.default_rng(seed)
-    theta = rng.uniform(0.0, math.pi, n)
-    z = rng.uniform(1.0, z_max, n)
-    z = np.maximum(z, np.maximum(np.abs(np.sin(theta + beta)), np.abs(np.sin(theta - beta))) + 1e-9)
-    v = rng.uniform(-v_max, v_max, n)
-    om = rng.uniform(-om_max, om_max, n)
+    theta, z, v, om = random_planar_drops(beta, n, z_max, v_max, om_max, seed)
     t0 = time.perf_counter()
     r2 = run_batch(coin, theta, z, v, om)
     t1 = time.perf_counter()

@@ -29,6 +29,10 @@ for every s in [0, 2], since K_tt is positive definite (a principal block of K >
 Stick (s = 1) dissipates the most and leaves w_t = 0; a radial scale s in [0, 1) less.
 The planar case (r, n in the x-z plane, omega along y) has K_xy = 0 and
 K_xx = 1 + r_z^2/I1: the 2D law, W'' = W' + Pt (1 + Z^2/k^2).
+
+The kernel applies it at the impacts of the bouncing phase only (up to the first slide
+start; the contact phase with friction, rolling on the rim, is not modelled), and it is
+a sequential law, not Routh's impulse-space integration (docs/disc3d.md).
 """
 
 import math

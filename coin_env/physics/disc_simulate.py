@@ -190,3 +190,14 @@ def planar_launches(theta, z_drop, v_drop=0.0, omega_drop=0.0):
     om = np.zeros((m, 3))
     om[:, 1] = omega_drop
     return np.broadcast_to(np.asarray(z_drop, dtype=np.float64), (m,)).copy(), v, n, om
+
+
+def random_planar_drops(beta, n, z_max, v_max=0.0, omega_max=0.0, seed=0):
+    """(theta, z, v, omega) of n random 2D drops for the planar-reduction comparisons:
+    theta_d uniform in [0, pi), Z_d uniform in [1, z_max] (raised above the lowest corner),
+    V_d and omega_d uniform in [-v_max, v_max] and [-omega_max, omega_max]."""
+    rng = np.random.default_rng(seed)
+    theta = rng.uniform(0.0, np.pi, n)
+    z = rng.uniform(1.0, z_max, n)
+    z = np.maximum(z, np.maximum(np.abs(np.sin(theta + beta)), np.abs(np.sin(theta - beta))) + 1e-9)
+    return theta, z, rng.uniform(-v_max, v_max, n), rng.uniform(-omega_max, omega_max, n)

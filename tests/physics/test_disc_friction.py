@@ -14,7 +14,8 @@ from coin_env.physics.disc_friction import disc_friction_impulse, point_velocity
 from coin_env.physics.disc_impact import disc_impulse, fixed_3d
 from coin_env.physics.disc_params import (D_LX, D_LY, D_LZ, D_NX, D_NZ, D_VX, D_VY, D_VZ, Disc,
                                           Launch3D, pack_3d)
-from coin_env.physics.disc_simulate import new_state_3d, planar_launches, run_batch_3d, trajectory_3d
+from coin_env.physics.disc_simulate import (new_state_3d, planar_launches, random_planar_drops, run_batch_3d,
+                                            trajectory_3d)
 from coin_env.physics.simulate import run_batch_fx, trajectory_fx
 from coin_env.scenes import Scene, simulate_scene
 
@@ -148,12 +149,8 @@ def test_planar_first_impact_equals_the_2d_friction_impulse(params):
 def test_planar_tosses_without_floor_phase_match_the_2d_friction_kernel(beta, gamma, mu):
     disc = Disc(beta, gamma)
     coin = Coin(beta, gamma, math.sqrt(disc.i1))
-    rng = np.random.default_rng(17)
     m = 3000
-    theta = rng.uniform(0.0, math.pi, m)
-    z = rng.uniform(1.0, 10.0, m)
-    z = np.maximum(z, np.maximum(np.abs(np.sin(theta + beta)), np.abs(np.sin(theta - beta))) + 1e-9)
-    v, om = rng.uniform(-1, 1, m), rng.uniform(-2, 2, m)
+    theta, z, v, om = random_planar_drops(beta, m, 10.0, 1.0, 2.0, seed=17)
     r2 = run_batch_fx(coin, theta, z, v, om, friction=1, mu=mu)
     r3 = run_batch_3d(disc, *planar_launches(theta, z, v, om), mu=mu)
     qualify = r2.events == r2.impacts                # no slide, stick, slip, glide or cusp in 2D
