@@ -215,11 +215,20 @@ def test_friction_acts_in_the_bouncing_phase_only(params):
 
 
 def _generic(params):
+    # away from the exact cusps, and gamma >= 0.2: at small gamma the friction impulse's
+    # normal coupling gives zero-time runs of impacts whose normal speed shrinks geometrically
+    # through the u_rest threshold, where round-off decides impact or slide start (gamma = 0
+    # has its own test)
     nz = abs(_unit(params[1])[2])
-    return 0.02 < nz < 0.98 and np.linalg.norm(params[2]) > 1e-3
+    return 0.02 < nz < 0.98 and np.linalg.norm(params[2]) > 1e-3 and params[5] >= 0.2
 
 
-@settings(max_examples=30, **SLOW)
+# velocities at a slide's end come from sqrt(2K/M) with K ~ 0 near a turning point or
+# lift-off: round-off in the tilt moves them by ~sqrt(eps)
+_V_TOL = 1e-6
+
+
+@settings(max_examples=40, **SLOW)
 @given(launch3d.filter(_generic), st.floats(0.0, 2 * math.pi))
 def test_a_rotation_about_the_vertical_changes_nothing_with_friction(params, phi):
     z, n, om, vh, beta, gamma, mu = params
@@ -235,11 +244,11 @@ def test_a_rotation_about_the_vertical_changes_nothing_with_friction(params, phi
     np.testing.assert_allclose(a.time[:k], b.time[:k], rtol=0, atol=1e-9)
     np.testing.assert_allclose(a.energy[:k], b.energy[:k], rtol=1e-11)
     np.testing.assert_allclose(a.n[:k] @ rot.T, b.n[:k], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(a.state[:k, 4:7] @ rot.T, b.state[:k, 4:7], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(a.state[:k, 10:13] @ rot.T, b.state[:k, 10:13], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(a.state[:k, 4:7] @ rot.T, b.state[:k, 4:7], rtol=0, atol=_V_TOL)
+    np.testing.assert_allclose(a.state[:k, 10:13] @ rot.T, b.state[:k, 10:13], rtol=0, atol=_V_TOL)
 
 
-@settings(max_examples=30, **SLOW)
+@settings(max_examples=40, **SLOW)
 @given(launch3d.filter(_generic))
 def test_a_reflection_y_to_minus_y_mirrors_the_toss_with_friction(params):
     z, n, om, vh, beta, gamma, mu = params
@@ -252,8 +261,9 @@ def test_a_reflection_y_to_minus_y_mirrors_the_toss_with_friction(params):
     k = min(6, len(a.time), len(b.time))
     assert [int(e) for e in a.event[:k]] == [int(e) for e in b.event[:k]]
     sa, sb = a.state[:k], b.state[:k]
-    for cols, sign in (((1, 2, 3), mirror), ((4, 5, 6), mirror), ((7, 8, 9), mirror), ((10, 11, 12), -mirror)):
-        np.testing.assert_allclose(sa[:, cols] * sign, sb[:, cols], rtol=0, atol=1e-9)
+    for cols, sign, tol in (((1, 2, 3), mirror, 1e-9), ((4, 5, 6), mirror, _V_TOL), ((7, 8, 9), mirror, 1e-9),
+                            ((10, 11, 12), -mirror, _V_TOL)):
+        np.testing.assert_allclose(sa[:, cols] * sign, sb[:, cols], rtol=0, atol=tol)
     if len(a.time) <= 8:
         assert a.outcome == b.outcome
 
