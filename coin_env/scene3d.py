@@ -17,6 +17,9 @@ omega). The section adds:
 ``i1`` / ``i3``
     the moments of inertia per unit mass (default: a uniform solid cylinder).
 
+``floor.mu`` > 0 adds Coulomb friction at the impacts of the bouncing phase
+(``physics/disc_friction.py``; docs/disc3d.md).
+
 Units: g = 1, m = 1, half-diagonal 1; rates in sqrt(g / half-diagonal).
 """
 
@@ -103,8 +106,6 @@ def check_scene(scene) -> None:
     from .scenes import PowerLaw
     if isinstance(scene.floor.gamma, PowerLaw):
         raise ValueError("floor.gamma: the 3D disc takes a constant gamma (the power law is 2D only)")
-    if scene.floor.mu > 0.0:
-        raise ValueError("floor.mu: friction is not modelled for the 3D disc (frictionless only)")
     if scene.rules.stop != "energy":
         raise ValueError("rules.stop: the 3D disc has the energy stop rule only (docs/disc3d.md)")
     if scene.rules.cusp != "paper":
@@ -197,7 +198,7 @@ def _assemble(spec, m, axis, laws, psi, spread):
 def run_launches(scene, z, v, n, omega):
     """``run_batch_3d`` of a 3D scene on given launch arrays."""
     from .physics.disc_simulate import run_batch_3d
-    return run_batch_3d(disc_of(scene), z, v, n, omega, scene.numerics(), check=False)
+    return run_batch_3d(disc_of(scene), z, v, n, omega, scene.numerics(), check=False, mu=scene.floor.mu)
 
 
 def simulate(scene, m: int, rng: np.random.Generator):
@@ -234,7 +235,7 @@ def trajectory(scene, theta_drop: float | None = None):
     else:
         z, v, n, om = draw_launches(scene, 1, np.random.default_rng(0))
         launch = Launch3D(float(z[0]), tuple(n[0]), tuple(v[0]), tuple(om[0]))
-    return trajectory_3d(disc_of(scene), launch, scene.numerics())
+    return trajectory_3d(disc_of(scene), launch, scene.numerics(), mu=scene.floor.mu)
 
 
 _MT = "Murray & Teare, Phys. Rev. E 48, 2547 (1993)"
@@ -272,6 +273,23 @@ PRESETS_3D = {
                                               "(Z_d = 22), as a 3D disc with its axis uniform on the sphere: "
                                               "the MuJoCo comparison of issue 13",
         "body": {"beta": 0.23}, "floor": {"gamma": 0.4}, "launch": {"z_drop": 22.0},
+        "disc": {"orientation": "sphere"}},
+    # Coulomb friction at impacts (disc_friction.py), mu = 0.3 of the 2D friction presets
+    # (vulovic-prange, the docs/scenes.md friction table); the slides stay frictionless
+    "nickel-3d-mu": {
+        "name": "nickel-3d-mu", "citation": f"{_MT}, Sec. IV nickel as nickel-3d (tilt 0.05 rad, angular-"
+                                            "velocity spread 0.05) with Coulomb friction mu = 0.3 at impacts",
+        "body": _NICKEL_BODY, "floor": {"gamma": 0.4, "mu": 0.3}, "launch": {"z_drop": 1e4},
+        "disc": {"orientation": "tilt", "tilt": 0.05, "omega_sd": 0.05}},
+    "nickel-3d-sphere-mu": {
+        "name": "nickel-3d-sphere-mu", "citation": f"{_MT}, Sec. IV nickel as nickel-3d-sphere (axis uniform "
+                                                   "on the sphere, spread 0.05) with friction mu = 0.3 at impacts",
+        "body": _NICKEL_BODY, "floor": {"gamma": 0.4, "mu": 0.3}, "launch": {"z_drop": 1e4},
+        "disc": {"orientation": "sphere", "omega_sd": 0.05}},
+    "nut-GH-15cm-3d-mu": {
+        "name": "nut-GH-15cm-3d-mu", "citation": f"{_MT}, Tables I-II nut G,H dropped 15 cm as nut-GH-15cm-3d "
+                                                 "(axis uniform on the sphere) with friction mu = 0.3 at impacts",
+        "body": {"beta": 0.23}, "floor": {"gamma": 0.4, "mu": 0.3}, "launch": {"z_drop": 22.0},
         "disc": {"orientation": "sphere"}},
 }
 
