@@ -35,7 +35,7 @@ contact = st.tuples(
     st.tuples(*[st.floats(-2.0, 2.0)] * 2),          # horizontal velocity
     st.floats(0.02, 0.78), st.floats(0.0, 1.0),     # beta, gamma
     st.sampled_from([-1.0, 1.0]),                    # rim circle
-    st.floats(0.0, 5.0))                             # mu
+    st.floats(0.0, 5.0, allow_subnormal=False))      # mu (subnormal mu P_n rounds to ~1e-324 absolute)
 
 
 def _impact(params, mu_override=None):
