@@ -53,14 +53,14 @@ def _root(a, b, c):
 
 
 @njit(cache=True, inline="always")
-def free_step(z, v, om, st, ct, sinb, cosb, curv):
-    """(lowest corner height, Case-2 step): the smallest of the four corners' eq. (7)
-    roots with curvature bound ``curv`` (eq. 8), from sin/cos (st, ct) of theta.
+def free_roots(z, v, om, st, ct, sinb, cosb, curv):
+    """The four corners' heights (a0..a3) and eq. (7) roots (t0..t3) with curvature bound
+    ``curv`` (eq. 8), from sin/cos (st, ct) of theta.
 
     Straight-line and branch-free, so the four corners are evaluated side by side;
     the arithmetic is ``corner_geometry``'s and ``next_root``'s, operation for
-    operation. The step is valid only if every corner is above the floor (height
-    > 0): the caller applies the contact rules to corners at or near it.
+    operation. A root is valid only for a corner above the floor (height > 0): the
+    caller applies the contact rules to corners at or near it.
     """
     sm = st * cosb - ct * sinb          # sin(theta - beta): corners j2 = -1
     sp = st * cosb + ct * sinb          # sin(theta + beta): corners j2 = +1
@@ -71,7 +71,7 @@ def free_step(z, v, om, st, ct, sinb, cosb, curv):
     t1 = _root(a1, v - cp * om, curv)
     t2 = _root(a2, v + cm * om, curv)
     t3 = _root(a3, v + cp * om, curv)
-    return min(min(a0, a1), min(a2, a3)), min(min(t0, t1), min(t2, t3))
+    return a0, a1, a2, a3, t0, t1, t2, t3
 
 
 # fdlibm's minimax polynomials for sin and cos on [-pi/4, pi/4] (__kernel_sin, __kernel_cos)

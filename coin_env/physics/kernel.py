@@ -21,11 +21,11 @@ import math
 import numpy as np
 from numba import literally, njit, prange
 
-from .codes import (BUDGET, EDGE, FIXED, FLIGHT, HEADS, IMPACT, LAUNCH, SLIDE_START, SLIDING,
-                    TAILS, TRUNCATED)
+from .codes import (BUDGET, EDGE, FIXED, FLIGHT, HEADS, IMPACT, LAUNCH, NOT_FIXED, SLIDE_START,
+                    SLIDING, TAILS, TRUNCATED)
 from .friction import entry_impulse, friction_impulse, glide, slide_friction, tangential_impulse
 from .flight import (advance, corner_geometry, corner_lifts, corner_signs, drop_to_unit_height,
-                     free_step, lift_window, next_root, reduce_angle, sincos)
+                     free_roots, lift_window, next_root, reduce_angle, sincos)
 from .impact import apply_impulse, energy, restitution, settled, slide, two_point_impulse
 from .params import (CUSP_SIMULTANEOUS, C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, N_COUNTERS,
                      N_STATE, N_STATE_FRICTION, P_BETA, P_CONTACT_TOL, P_COSB, P_K2, P_MAX_ITER,
@@ -38,6 +38,15 @@ N_LOG = 8
 
 # Corners farther than this from the floor never get the lift window (it only helps near contact).
 _NEAR = 1e-6
+
+# flight_iter: the search goes on (not an event code, codes.py)
+CONTINUE = -1
+# probe_values' tuple: sin, cos theta, lowest corner height, Case-2 step, t_up, the four
+# corners' roots
+Q_SIN, Q_COS, Q_AMIN, Q_STEP, Q_TUP, Q_T0, Q_T1, Q_T2, Q_T3 = range(9)
+N_PROBE = 9
+# event_begin: the event is a flight search (not an event code)
+IN_FLIGHT = -2
 
 
 @njit(cache=True)
@@ -56,6 +65,150 @@ def init_state(state, counters, z, v, theta, omega):
 
 
 @njit(cache=True)
+def flight_begin(state, params, friction=0):
+    """The speed below which a corner counts as resting, for one flight search (``_flight``).
+
+    u_rest = slide_tol sqrt(2E), with E the energy (eq. 2; with friction the total
+    E + Vx^2/2) at the start of the search.
+    """
+    e_scale = energy(state, params[P_K2])
+    if friction:
+        e_scale += 0.5 * state[S_VX] * state[S_VX]         # the total energy sets the speed scale
+    return params[P_SLIDE_TOL] * math.sqrt(2.0 * e_scale)
+
+
+@njit(cache=True, inline="always")
+def probe_values(z, v, om, theta, sinb, cosb):
+    """The branch-free head of a flight-search iteration from the state's (Z, V, omega,
+    theta): a tuple of N_PROBE floats, indexed by the Q_* constants.
+
+    sin and cos of theta (``flight.sincos``); the lowest corner height and the Case-2
+    step, the smallest of the four corners' eq. (7) roots (Q_T0.., corner order;
+    curvature bound eq. 8; ``flight.free_roots``); t_up = 2(1 - Z)/(V + sqrt(V^2 +
+    2(Z - 1))), the time the rising centre takes to reach Z = 1 (the excursion skip;
+    meaningful only for V > 0 and V^2 + 2(Z - 1) > 0). Pure arithmetic with selects, no branches: the lane batch evaluates it for all
+    lanes in one vectorised loop (``lanes._probe``).
+    """
+    st, ct = sincos(theta)
+    curv = 0.5 * (1.0 + om * om)                            # eq. (8) bound
+    a0, a1, a2, a3, t0, t1, t2, t3 = free_roots(z, v, om, st, ct, sinb, cosb, curv)
+    a_min = min(min(a0, a1), min(a2, a3))
+    step = min(min(t0, t1), min(t2, t3))
+    rise = v * v + 2.0 * (z - 1.0)
+    den = v + math.sqrt(rise if rise > 0.0 else 0.0)
+    t_up = 2.0 * (1.0 - z) / (den if den > 0.0 else 1.0)
+    return st, ct, a_min, step, t_up, t0, t1, t2, t3
+
+
+@njit(cache=True, inline="always")
+def flight_probe(state, params):
+    """``probe_values`` of a state: a tuple of N_PROBE floats."""
+    return probe_values(state[S_Z], state[S_V], state[S_OMEGA], state[S_THETA],
+                        params[P_SINB], params[P_COSB])
+
+
+@njit(cache=True, inline="always")
+def flight_iter(state, counters, params, vrest, law=0, friction=0, cusp=0):
+    """One iteration of the flight search (``_flight``): CONTINUE, or the event code.
+
+    A Case-1 drop, or a Case-2 step (eqs. 7-8) that finds no contact, advances the
+    state and returns CONTINUE; a contact is resolved (impact or slide start) and its
+    event code returned. ``vrest`` is ``flight_begin``'s. It is ``flight_probe``
+    followed by ``flight_resolve``.
+    """
+    return flight_resolve(state, counters, params, vrest, flight_probe(state, params), law,
+                          friction, cusp)
+
+
+@njit(cache=True, inline="always")
+def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cusp=0):
+    """The rest of a flight-search iteration after ``probe_values`` (``probe``): Case 1
+    (Z > 1, eq. 9), the contact rules near the floor, the impact or slide start, the
+    excursion skip, the Case-2 advance. Returns CONTINUE or the event code."""
+    counters[C_ITERATIONS] += 1
+    st, ct, a_min, step, t_up = (probe[Q_SIN], probe[Q_COS], probe[Q_AMIN], probe[Q_STEP],
+                                 probe[Q_TUP])
+    sinb, cosb, k2 = params[P_SINB], params[P_COSB], params[P_K2]
+    tol = params[P_CONTACT_TOL]
+    z = state[S_Z]
+    if z > 1.0:
+        drop_to_unit_height(state)                          # Case 1, eq. (9)
+        return CONTINUE
+    v, om = state[S_V], state[S_OMEGA]
+    curv = 0.5 * (1.0 + om * om)                            # eq. (8) bound, as flight_probe's
+    hit = -1
+    hit_u = 0.0
+    hit_y = 0.0
+    rest1 = -1                                          # friction: resting corners
+    rest2 = -1
+    if a_min <= _NEAR:
+        # a corner is at (or near) the floor: contact, resting and lifting rules
+        om2 = om * om
+        w4 = om2 * om2
+        eps2 = 1e-12 * (1.0 + om2)
+        step = math.inf
+        for c in range(4):
+            j1, j2 = corner_signs(c)
+            a, y = corner_geometry(z, st, ct, sinb, cosb, j1, j2)
+            u = v + y * om
+            if a <= _NEAR:
+                d2 = -1.0 + (z - a) * om2               # f'' of the free corner
+                lifting = corner_lifts(d2, -y * om * om2, eps2)
+                if a <= tol and (u < -vrest or (u <= vrest and not lifting)):
+                    if (friction or cusp == CUSP_SIMULTANEOUS) and u >= -vrest:
+                        if rest1 < 0:
+                            rest1 = c
+                        else:
+                            rest2 = c
+                    if hit < 0 or u < hit_u:            # the fastest approach goes first
+                        hit, hit_u, hit_y = c, u, y
+                    continue
+                t = next_root(a, u, curv)
+                if lifting and u >= -vrest:
+                    t = max(t, lift_window(u, d2, -y * om * om2, w4))
+            else:
+                t = probe[Q_T0 + c]                     # Case 2, eq. (7): next_root(a, u, curv)
+            if t < step:
+                step = t
+    if hit >= 0:
+        state[S_CORNER] = hit
+        if hit_u < -vrest:
+            e = restitution(hit_u, params, law)
+            if cusp == CUSP_SIMULTANEOUS and rest1 >= 0:
+                # the arriving corner strikes together with the one resting on the floor
+                ja, jb = corner_signs(rest1)
+                _, ya = corner_geometry(z, st, ct, sinb, cosb, ja, jb)
+                pb, pa = two_point_impulse(state, hit_y, hit_u, ya, v + ya * om, k2, e)
+                if friction:
+                    tangential_impulse(state, pb, k2, params[P_MU])
+                    tangential_impulse(state, pa, k2, params[P_MU])
+            else:
+                apply_impulse(state, hit_y, hit_u, k2, e)   # eqs. (10)-(11)
+                if friction:
+                    friction_impulse(state, hit_y, hit_u, k2, e, params[P_MU])
+            counters[C_IMPACTS] += 1
+            return IMPACT
+        if friction and params[P_MU] > 0.0:
+            if rest2 >= 0:                              # two corners rest: a face or the edge lies flat
+                return glide(state, counters, params, rest1, rest2)
+            entry_impulse(state, hit_y, hit_u, k2, params[P_MU])
+        else:
+            apply_impulse(state, hit_y, hit_u, k2, 0.0)  # remove the residual normal speed
+        state[S_MODE] = SLIDING
+        counters[C_SLIDES] += 1
+        return SLIDE_START
+    if v > 0.0:
+        rise = v * v + 2.0 * (z - 1.0)
+        if rise > 0.0 and step >= t_up:
+            # the centre rises past Z = 1 before any corner can touch: no contact
+            # until it is back at Z = 1 (Case 1, eq. 9, from below)
+            drop_to_unit_height(state)
+            return CONTINUE
+    advance(state, step)
+    return CONTINUE
+
+
+@njit(cache=True)
 def _flight(state, counters, params, law=0, friction=0, cusp=0):
     """Fly to the next contact (Case 1 / Case 2 of Sec. II) and resolve it.
 
@@ -68,8 +221,9 @@ def _flight(state, counters, params, law=0, friction=0, cusp=0):
     removed (the limit of the accumulating bounces of Fig. 3). A resting corner
     that lifts is bounded by ``lift_window`` instead, so it never stalls the step.
 
-    Speed (docs/speed.md): while no corner is within 1e-6 of the floor the four roots
-    come from the branch-free ``flight.free_step`` (the same arithmetic); sin and cos
+    Speed (docs/speed.md): the four roots come from the branch-free
+    ``flight.free_roots`` (the same arithmetic; corners within 1e-6 of the floor then
+    get the contact rules); sin and cos
     of theta from one ``flight.sincos``; and a step that would carry the rising centre
     past Z = 1 is replaced by the flight to its falling crossing of Z = 1 (no corner
     can touch while Z > 1: Case 1 from below).
@@ -80,92 +234,11 @@ def _flight(state, counters, params, law=0, friction=0, cusp=0):
     ``cusp`` = CUSP_SIMULTANEOUS lets a striking corner hit together with a corner
     that rests on the floor (``impact.two_point_impulse``).
     """
-    sinb, cosb, k2 = params[P_SINB], params[P_COSB], params[P_K2]
-    tol = params[P_CONTACT_TOL]
-    max_iter = int(params[P_MAX_ITER])
-    e_scale = energy(state, k2)
-    if friction:
-        e_scale += 0.5 * state[S_VX] * state[S_VX]         # the total energy sets the speed scale
-    vrest = params[P_SLIDE_TOL] * math.sqrt(2.0 * e_scale)
-    for _ in range(max_iter):
-        counters[C_ITERATIONS] += 1
-        z = state[S_Z]
-        if z > 1.0:
-            drop_to_unit_height(state)                      # Case 1, eq. (9)
-            continue
-        v, om = state[S_V], state[S_OMEGA]
-        st, ct = sincos(state[S_THETA])
-        curv = 0.5 * (1.0 + om * om)                        # eq. (8) bound
-        a_min, step = free_step(z, v, om, st, ct, sinb, cosb, curv)   # Case 2, eq. (7)
-        hit = -1
-        hit_u = 0.0
-        hit_y = 0.0
-        rest1 = -1                                          # friction: resting corners
-        rest2 = -1
-        if a_min <= _NEAR:
-            # a corner is at (or near) the floor: contact, resting and lifting rules
-            om2 = om * om
-            w4 = om2 * om2
-            eps2 = 1e-12 * (1.0 + om2)
-            step = math.inf
-            for c in range(4):
-                j1, j2 = corner_signs(c)
-                a, y = corner_geometry(z, st, ct, sinb, cosb, j1, j2)
-                u = v + y * om
-                if a <= _NEAR:
-                    d2 = -1.0 + (z - a) * om2               # f'' of the free corner
-                    lifting = corner_lifts(d2, -y * om * om2, eps2)
-                    if a <= tol and (u < -vrest or (u <= vrest and not lifting)):
-                        if (friction or cusp == CUSP_SIMULTANEOUS) and u >= -vrest:
-                            if rest1 < 0:
-                                rest1 = c
-                            else:
-                                rest2 = c
-                        if hit < 0 or u < hit_u:            # the fastest approach goes first
-                            hit, hit_u, hit_y = c, u, y
-                        continue
-                    t = next_root(a, u, curv)
-                    if lifting and u >= -vrest:
-                        t = max(t, lift_window(u, d2, -y * om * om2, w4))
-                else:
-                    t = next_root(a, u, curv)               # Case 2, eq. (7)
-                if t < step:
-                    step = t
-        if hit >= 0:
-            state[S_CORNER] = hit
-            if hit_u < -vrest:
-                e = restitution(hit_u, params, law)
-                if cusp == CUSP_SIMULTANEOUS and rest1 >= 0:
-                    # the arriving corner strikes together with the one resting on the floor
-                    ja, jb = corner_signs(rest1)
-                    _, ya = corner_geometry(z, st, ct, sinb, cosb, ja, jb)
-                    pb, pa = two_point_impulse(state, hit_y, hit_u, ya, v + ya * om, k2, e)
-                    if friction:
-                        tangential_impulse(state, pb, k2, params[P_MU])
-                        tangential_impulse(state, pa, k2, params[P_MU])
-                else:
-                    apply_impulse(state, hit_y, hit_u, k2, e)   # eqs. (10)-(11)
-                    if friction:
-                        friction_impulse(state, hit_y, hit_u, k2, e, params[P_MU])
-                counters[C_IMPACTS] += 1
-                return IMPACT
-            if friction and params[P_MU] > 0.0:
-                if rest2 >= 0:                              # two corners rest: a face or the edge lies flat
-                    return glide(state, counters, params, rest1, rest2)
-                entry_impulse(state, hit_y, hit_u, k2, params[P_MU])
-            else:
-                apply_impulse(state, hit_y, hit_u, k2, 0.0)  # remove the residual normal speed
-            state[S_MODE] = SLIDING
-            counters[C_SLIDES] += 1
-            return SLIDE_START
-        if v > 0.0:
-            rise = v * v + 2.0 * (z - 1.0)
-            if rise > 0.0 and step >= 2.0 * (1.0 - z) / (v + math.sqrt(rise)):
-                # the centre rises past Z = 1 before any corner can touch: no contact
-                # until it is back at Z = 1 (Case 1, eq. 9, from below)
-                drop_to_unit_height(state)
-                continue
-        advance(state, step)
+    vrest = flight_begin(state, params, friction)
+    for _ in range(int(params[P_MAX_ITER])):
+        r = flight_iter(state, counters, params, vrest, law, friction, cusp)
+        if r != CONTINUE:
+            return r
     return BUDGET
 
 
@@ -190,13 +263,13 @@ def is_fixed(state, counters, params, stop=0, friction=0):
 
 
 @njit(cache=True)
-def next_event(state, counters, params, stop=0, law=0, friction=0, cusp=0):
-    """Advance a toss to its next event and return the event code (codes.py).
+def event_begin(state, counters, params, stop=0, friction=0, cusp=0):
+    """``next_event`` up to its flight search: the event code, or IN_FLIGHT.
 
-    FIXED (the stop rule, ``is_fixed``; paper: E < 1, Sec. II) leaves the state
-    unchanged. The flags default to the paper (see the module docstring). With
-    friction and mu > 0 a corner on the floor sticks or slips (``friction.py``);
-    mu = 0 keeps the closed-form frictionless slide.
+    FIXED (the stop rule) leaves the state unchanged; otherwise the event is counted
+    and a slide (or, with friction, a stick/slip phase) is run to its event. A coin in
+    flight returns IN_FLIGHT: the caller runs the search (``_flight``, or
+    ``flight_begin`` and ``flight_iter`` in the lane batch).
     """
     if is_fixed(state, counters, params, stop, friction):
         return FIXED
@@ -208,7 +281,39 @@ def next_event(state, counters, params, stop=0, law=0, friction=0, cusp=0):
         if stop == STOP_REST:
             return slide(state, counters, params, 1, cusp)     # below E = 1 a slide can turn back
         return slide(state, counters, params, 0, cusp)
+    return IN_FLIGHT
+
+
+@njit(cache=True)
+def next_event(state, counters, params, stop=0, law=0, friction=0, cusp=0):
+    """Advance a toss to its next event and return the event code (codes.py).
+
+    FIXED (the stop rule, ``is_fixed``; paper: E < 1, Sec. II) leaves the state
+    unchanged. The flags default to the paper (see the module docstring). With
+    friction and mu > 0 a corner on the floor sticks or slips (``friction.py``);
+    mu = 0 keeps the closed-form frictionless slide.
+    """
+    event = event_begin(state, counters, params, stop, friction, cusp)
+    if event != IN_FLIGHT:
+        return event
     return _flight(state, counters, params, law, friction, cusp)
+
+
+@njit(cache=True, inline="always")
+def truncated_before(state, counters, params, max_events, stop=0, friction=0):
+    """``toss``'s budget rule before an event: ``max_events`` used and the outcome not fixed."""
+    return counters[C_EVENTS] >= max_events and not is_fixed(state, counters, params, stop, friction)
+
+
+@njit(cache=True, inline="always")
+def toss_result(event, state, beta):
+    """The toss's result after ``event``: its outcome once FIXED, TRUNCATED after BUDGET,
+    else NOT_FIXED (the toss goes on)."""
+    if event == FIXED:
+        return outcome(state[S_THETA], beta)
+    if event == BUDGET:
+        return TRUNCATED
+    return NOT_FIXED
 
 
 @njit(cache=True)
@@ -253,16 +358,15 @@ def toss(state, counters, params, max_events, log, stop=0, law=0, friction=0, cu
         _record(log, 0, state, LAUNCH, k2, friction)
         rows = 1
     while True:
-        if counters[C_EVENTS] >= max_events and not is_fixed(state, counters, params, stop, friction):
+        if truncated_before(state, counters, params, max_events, stop, friction):
             return TRUNCATED, rows
         event = next_event(state, counters, params, stop, law, friction, cusp)
         if rows < log.shape[0]:
             _record(log, rows, state, event, k2, friction)
             rows += 1
-        if event == FIXED:
-            return outcome(state[S_THETA], params[P_BETA]), rows
-        if event == BUDGET:
-            return TRUNCATED, rows
+        res = toss_result(event, state, params[P_BETA])
+        if res != NOT_FIXED:
+            return res, rows
 
 
 N_BATCH_COUNTS = 5   # impacts, slides, liftoffs, cusps, events
@@ -279,54 +383,5 @@ def toss_fx(state, counters, params, max_events, log, stop, law, friction, cusp)
     return toss(state, counters, params, max_events, log, stop, law, friction, cusp)
 
 
-@njit(cache=True)
-def toss_batch(z, v, theta, omega, params, max_events):
-    """Run n tosses of the paper's model in parallel: ``toss_batch_fx`` with every flag 0.
-
-    Returns outcomes (int8, (n,)), counters (int32, (n, 5): impacts, slides,
-    lift-offs, cusps, events) and final states (float64, (n, 5): t, Z, V,
-    unwrapped theta, omega).
-    """
-    return toss_batch_fx(z, v, theta, omega, params, max_events, 0, 0, 0, 0)
-
-
-@njit(cache=True, parallel=True)
-def toss_batch_fx(z, v, theta, omega, params, max_events, stop, law, friction, cusp):
-    """Run n tosses in parallel (chunks of 256 per thread task), specialised on the flags.
-
-    The flags (see the module docstring) are forced to literals, so each
-    combination is its own cached compilation. With friction every toss starts
-    with Vx = 0. Returns as ``toss_batch``.
-    """
-    stop = literally(stop)
-    law = literally(law)
-    friction = literally(friction)
-    cusp = literally(cusp)
-    n = theta.shape[0]
-    outcomes = np.empty(n, np.int8)
-    counts = np.empty((n, N_BATCH_COUNTS), np.int32)
-    final = np.empty((n, N_FINAL))
-    chunk = 256
-    n_chunks = (n + chunk - 1) // chunk
-    n_state = N_STATE
-    if friction:
-        n_state = N_STATE_FRICTION
-    for ic in prange(n_chunks):
-        state = np.empty(n_state)
-        counters = np.zeros(N_COUNTERS, np.int64)
-        no_log = np.empty((0, N_LOG))
-        for i in range(ic * chunk, min(n, (ic + 1) * chunk)):
-            init_state(state, counters, z[i], v[i], theta[i], omega[i])
-            if friction:
-                state[S_VX] = 0.0
-            res, _ = toss(state, counters, params, max_events, no_log, stop, law, friction, cusp)
-            outcomes[i] = res
-            for j in range(N_BATCH_COUNTS - 1):
-                counts[i, j] = counters[C_IMPACTS + j]
-            counts[i, N_BATCH_COUNTS - 1] = counters[C_EVENTS]
-            final[i, 0] = state[S_T]
-            final[i, 1] = state[S_Z]
-            final[i, 2] = state[S_V]
-            final[i, 3] = state[S_THETA] + 2.0 * math.pi * state[S_TURNS]
-            final[i, 4] = state[S_OMEGA]
-    return outcomes, counts, final
+# The batch entry points run the tosses as interleaved lanes (lanes.py); re-exported here.
+from .lanes import toss_batch, toss_batch_fx  # noqa: E402  (lanes.py imports this module)

@@ -1,0 +1,262 @@
+"""The batch kernel: several tosses interleaved per thread ("lanes").
+
+One toss is a chain of flight-search iterations, each needing the previous one's
+result (docs/speed.md): one chain at a time leaves most of the core idle. Here every
+thread task (a chunk of ``CHUNK`` tosses) keeps ``LANES`` tosses in flight at once and
+advances them round-robin, one ``kernel.flight_iter`` per lane per pass, so the
+out-of-order core overlaps the independent chains of neighbouring lanes.
+
+A lane holds one toss: its row of ``states`` and ``counters``, its index, its search's
+``vrest`` (``kernel.flight_begin``) and iteration count. Between flight searches a lane
+runs its toss serially (``_to_flight``: the budget rule, the stop rule, slides; the
+same functions ``kernel.toss`` calls through ``next_event``). A lane whose toss ends
+writes its results and takes the chunk's next toss.
+
+Same results, toss for toss, as ``kernel.toss``: each toss runs the same compiled
+event functions on its own state in the same order (``_flight`` is ``flight_begin``
+and a loop of ``flight_iter``), so the float operations are the same; only the order
+in which *different* tosses' operations run changes. ``toss_batch_serial`` is the
+per-toss loop (one ``kernel.toss`` per launch), kept as the reference of the tests
+and the baseline of ``scripts/kernel_ab.py``.
+"""
+
+import math
+
+import numpy as np
+from numba import literal_unroll, literally, njit, prange
+
+from .codes import NOT_FIXED, TRUNCATED
+from .kernel import (CONTINUE, IN_FLIGHT, N_BATCH_COUNTS, N_FINAL, N_LOG, N_PROBE, event_begin,
+                     flight_begin, flight_resolve, init_state, probe_values, toss, toss_result,
+                     truncated_before)
+from .params import (C_EVENTS, C_IMPACTS, N_COUNTERS, N_STATE, N_STATE_FRICTION, P_BETA,
+                     P_COSB, P_MAX_ITER, P_SINB, S_OMEGA, S_T, S_THETA, S_TURNS, S_V, S_VX, S_Z)
+
+LANES = 4          # tosses interleaved per thread (docs/speed.md, the table of K)
+CHUNK = 256        # tosses per thread task
+_ROWS = tuple(range(N_PROBE))
+
+
+@njit(cache=True, inline="always")
+def _launch(state, counters, z, v, theta, omega, friction):
+    init_state(state, counters, z, v, theta, omega)
+    if friction:
+        state[S_VX] = 0.0
+
+
+@njit(cache=True, inline="always")
+def _write(i, res, state, counters, outcomes, counts, final):
+    """Toss i's outcome, counters and final state (the batch outputs)."""
+    outcomes[i] = res
+    for j in range(N_BATCH_COUNTS - 1):
+        counts[i, j] = counters[C_IMPACTS + j]
+    counts[i, N_BATCH_COUNTS - 1] = counters[C_EVENTS]
+    final[i, 0] = state[S_T]
+    final[i, 1] = state[S_Z]
+    final[i, 2] = state[S_V]
+    final[i, 3] = state[S_THETA] + 2.0 * math.pi * state[S_TURNS]
+    final[i, 4] = state[S_OMEGA]
+
+
+@njit(cache=True)
+def _to_flight(state, counters, params, max_events, stop, friction, cusp):
+    """Run a toss (``kernel.toss``'s loop) until its next flight search begins.
+
+    Returns NOT_FIXED when a search is to run, else the toss's result (outcome or
+    TRUNCATED).
+    """
+    beta = params[P_BETA]
+    while True:
+        if truncated_before(state, counters, params, max_events, stop, friction):
+            return TRUNCATED
+        event = event_begin(state, counters, params, stop, friction, cusp)
+        if event == IN_FLIGHT:
+            return NOT_FIXED
+        res = toss_result(event, state, beta)
+        if res != NOT_FIXED:
+            return res
+
+
+@njit(cache=True)
+def _refill(lane, nxt, hi, z, v, theta, omega, params, max_events, outcomes, counts, final,
+            states, counters, index, vrest, iters, stop, friction, cusp):
+    """Give ``lane`` the chunk's next toss that needs a flight search (tosses that end
+    before one are finished here). Returns the next unused index; index[lane] = -1 when
+    the chunk is used up."""
+    state, cnt = states[lane], counters[lane]
+    while nxt < hi:
+        i = nxt
+        nxt += 1
+        _launch(state, cnt, z[i], v[i], theta[i], omega[i], friction)
+        res = _to_flight(state, cnt, params, max_events, stop, friction, cusp)
+        if res == NOT_FIXED:
+            index[lane] = i
+            vrest[lane] = flight_begin(state, params, friction)
+            iters[lane] = 0
+            return nxt
+        _write(i, res, state, cnt, outcomes, counts, final)
+    index[lane] = -1
+    return nxt
+
+
+@njit(cache=True, error_model="numpy")
+def _probe(x, sinb, cosb, probe):
+    """``kernel.probe_values`` of every lane into the columns of ``probe`` (N_PROBE,
+    n_lanes), from the lanes' (Z, V, omega, theta) in the columns of ``x`` (4, n_lanes).
+
+    One loop over the lanes without branches, which LLVM vectorises (AVX2: four lanes
+    per instruction; it needs contiguous rows, a run-time trip count, a loop of moderate
+    size, and division that cannot raise: error_model="numpy", the divisors being
+    positive changes nothing). IEEE arithmetic is the same, bit for bit, in vector and
+    scalar registers.
+    """
+    for lane in range(x.shape[1]):
+        q = probe_values(x[0, lane], x[1, lane], x[2, lane], x[3, lane], sinb, cosb)
+        for j in literal_unroll(_ROWS):
+            probe[j, lane] = q[j]
+
+
+@njit(cache=True, inline="always")
+def _column(p, j):
+    """Column j of the probe array as ``kernel.flight_probe``'s tuple."""
+    return (p[0, j], p[1, j], p[2, j], p[3, j], p[4, j], p[5, j], p[6, j], p[7, j], p[8, j])
+
+
+@njit(cache=True, _nrt=False)
+def _chunk(lo, hi, z, v, theta, omega, params, max_events, outcomes, counts, final, states,
+           counters, index, vrest, iters, x, probe, stop, law, friction, cusp):
+    """Tosses lo..hi-1 as interleaved lanes, one per row of ``states`` (module docstring).
+
+    Compiled without numba's reference counting (``_nrt=False``; it allocates nothing):
+    the lane's row views ``states[lane]`` would otherwise cost an atomic increment and
+    decrement each per iteration, which serialise the lanes' memory traffic.
+    """
+    n_lanes = index.shape[0]
+    sinb, cosb = params[P_SINB], params[P_COSB]
+    max_iter = int(params[P_MAX_ITER])
+    beta = params[P_BETA]
+    nxt = lo
+    live = 0
+    for lane in range(n_lanes):
+        nxt = _refill(lane, nxt, hi, z, v, theta, omega, params, max_events, outcomes, counts,
+                      final, states, counters, index, vrest, iters, stop, friction, cusp)
+        if index[lane] >= 0:
+            live += 1
+    while live > 0:
+        for lane in range(n_lanes):
+            x[0, lane] = states[lane, S_Z]
+            x[1, lane] = states[lane, S_V]
+            x[2, lane] = states[lane, S_OMEGA]
+            x[3, lane] = states[lane, S_THETA]
+        _probe(x, sinb, cosb, probe)
+        for lane in range(n_lanes):
+            i = index[lane]
+            if i < 0:
+                continue
+            state, cnt = states[lane], counters[lane]
+            if iters[lane] < max_iter:              # kernel._flight's iteration budget
+                iters[lane] += 1
+                event = flight_resolve(state, cnt, params, vrest[lane], _column(probe, lane),
+                                       law, friction, cusp)
+                if event == CONTINUE:
+                    continue
+                res = toss_result(event, state, beta)
+                if res == NOT_FIXED:
+                    res = _to_flight(state, cnt, params, max_events, stop, friction, cusp)
+                    if res == NOT_FIXED:            # the next flight search of this toss
+                        vrest[lane] = flight_begin(state, params, friction)
+                        iters[lane] = 0
+                        continue
+            else:
+                res = TRUNCATED                     # BUDGET: the search's iterations ran out
+            _write(i, res, state, cnt, outcomes, counts, final)
+            nxt = _refill(lane, nxt, hi, z, v, theta, omega, params, max_events, outcomes,
+                          counts, final, states, counters, index, vrest, iters, stop, friction,
+                          cusp)
+            if index[lane] < 0:
+                live -= 1
+
+
+@njit(cache=True, parallel=True)
+def toss_batch_lanes(z, v, theta, omega, params, max_events, n_lanes, stop, law, friction, cusp):
+    """``toss_batch_fx`` with ``n_lanes`` tosses interleaved per thread (>= 1).
+
+    Returns outcomes (int8, (n,)), counters (int32, (n, 5): impacts, slides,
+    lift-offs, cusps, events) and final states (float64, (n, 5): t, Z, V,
+    unwrapped theta, omega).
+    """
+    stop = literally(stop)
+    law = literally(law)
+    friction = literally(friction)
+    cusp = literally(cusp)
+    n = theta.shape[0]
+    outcomes = np.empty(n, np.int8)
+    counts = np.empty((n, N_BATCH_COUNTS), np.int32)
+    final = np.empty((n, N_FINAL))
+    n_state = N_STATE_FRICTION if friction else N_STATE
+    n_chunks = (n + CHUNK - 1) // CHUNK
+    for ic in prange(n_chunks):
+        states = np.empty((n_lanes, n_state))
+        counters = np.zeros((n_lanes, N_COUNTERS), np.int64)
+        index = np.empty(n_lanes, np.int64)
+        vrest = np.empty(n_lanes)
+        iters = np.empty(n_lanes, np.int64)
+        x = np.empty((4, n_lanes))
+        probe = np.empty((N_PROBE, n_lanes))
+        _chunk(ic * CHUNK, min(n, (ic + 1) * CHUNK), z, v, theta, omega, params, max_events,
+               outcomes, counts, final, states, counters, index, vrest, iters, x, probe, stop,
+               law, friction, cusp)
+    return outcomes, counts, final
+
+
+@njit(cache=True)
+def toss_batch(z, v, theta, omega, params, max_events):
+    """Run n tosses of the paper's model in parallel: ``toss_batch_fx`` with every flag 0.
+
+    Returns outcomes (int8, (n,)), counters (int32, (n, 5): impacts, slides,
+    lift-offs, cusps, events) and final states (float64, (n, 5): t, Z, V,
+    unwrapped theta, omega).
+    """
+    return toss_batch_fx(z, v, theta, omega, params, max_events, 0, 0, 0, 0)
+
+
+@njit(cache=True)
+def toss_batch_fx(z, v, theta, omega, params, max_events, stop, law, friction, cusp):
+    """Run n tosses in parallel (chunks of ``CHUNK`` per thread task, ``LANES`` interleaved
+    tosses per thread), specialised on the flags.
+
+    The flags (see kernel.py's docstring) are forced to literals, so each combination
+    is its own cached compilation. With friction every toss starts with Vx = 0.
+    Returns as ``toss_batch``; the same results as ``kernel.toss`` per launch.
+    """
+    stop = literally(stop)
+    law = literally(law)
+    friction = literally(friction)
+    cusp = literally(cusp)
+    return toss_batch_lanes(z, v, theta, omega, params, max_events, LANES, stop, law, friction,
+                            cusp)
+
+
+@njit(cache=True, parallel=True)
+def toss_batch_serial(z, v, theta, omega, params, max_events, stop, law, friction, cusp):
+    """The per-toss batch: one ``kernel.toss`` per launch (no interleaving). Returns as
+    ``toss_batch``; the reference for the lane batch."""
+    stop = literally(stop)
+    law = literally(law)
+    friction = literally(friction)
+    cusp = literally(cusp)
+    n = theta.shape[0]
+    outcomes = np.empty(n, np.int8)
+    counts = np.empty((n, N_BATCH_COUNTS), np.int32)
+    final = np.empty((n, N_FINAL))
+    n_state = N_STATE_FRICTION if friction else N_STATE
+    n_chunks = (n + CHUNK - 1) // CHUNK
+    for ic in prange(n_chunks):
+        state = np.empty(n_state)
+        counters = np.zeros(N_COUNTERS, np.int64)
+        no_log = np.empty((0, N_LOG))
+        for i in range(ic * CHUNK, min(n, (ic + 1) * CHUNK)):
+            _launch(state, counters, z[i], v[i], theta[i], omega[i], friction)
+            res, _ = toss(state, counters, params, max_events, no_log, stop, law, friction, cusp)
+            _write(i, res, state, counters, outcomes, counts, final)
+    return outcomes, counts, final

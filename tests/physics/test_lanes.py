@@ -1,0 +1,138 @@
+"""The lane batch (lanes.py: several tosses interleaved per thread) gives, toss for toss,
+what ``kernel.toss`` gives: outcome, counters and final state bit for bit."""
+
+import math
+
+import numpy as np
+import pytest
+
+from coin_env.physics import Coin, Numerics, run_batch
+from coin_env.physics import kernel, lanes
+from coin_env.physics.codes import TRUNCATED
+from coin_env.physics.params import (CUSP_SIMULTANEOUS, LAW_POWER, N_COUNTERS, N_STATE,
+                                     N_STATE_FRICTION, STOP_REST, pack)
+from coin_env.physics.simulate import _fx_entry
+
+NUM = Numerics()
+
+
+def _launches(seed, n, z, v_max=0.0, omega_max=0.0):
+    rng = np.random.default_rng(seed)
+    theta = rng.uniform(0.0, 2.0 * math.pi, n)
+    v = rng.uniform(-v_max, v_max, n) if v_max else np.zeros(n)
+    om = rng.uniform(-omega_max, omega_max, n) if omega_max else np.zeros(n)
+    return np.full(n, float(z)), v, theta, om
+
+
+def _params(coin, numerics=NUM, **kw):
+    return pack(coin, numerics, with_time=False, **kw)
+
+
+def _serial(args, flags):
+    return _fx_entry(lanes.toss_batch_serial, args, flags)(*args, *flags)
+
+
+def _lanes(args, flags, n_lanes):
+    a = args[:6] + (n_lanes,)
+    return _fx_entry(lanes.toss_batch_lanes, a, flags)(*a, *flags)
+
+
+def _assert_same(a, b):
+    for x, y in zip(a, b):
+        assert x.dtype == y.dtype and x.shape == y.shape
+        # bit for bit: compare the bytes (NaN-safe, -0.0 distinct from 0.0)
+        assert np.array_equal(x.view(np.uint8), y.view(np.uint8))
+
+
+def _check(args, flags, lane_counts=(1, 3, lanes.LANES, 16)):
+    ref = _serial(args, flags)
+    for k in lane_counts:
+        _assert_same(_lanes(args, flags, k), ref)
+    _assert_same(_fx_entry(kernel.toss_batch_fx, args, flags)(*args, *flags), ref)
+    return ref
+
+
+def test_serial_reference_is_kernel_toss():
+    # the reference batch is one kernel.toss per launch: check it against toss itself
+    coin = Coin(0.23, 0.4)
+    z, v, theta, om = _launches(1, 300, 10.0, 2.0, 5.0)
+    params = _params(coin)
+    ref = _serial((z, v, theta, om, params, NUM.max_events), (0, 0, 0, 0))
+    state = np.empty(N_STATE)
+    counters = np.zeros(N_COUNTERS, np.int64)
+    no_log = np.empty((0, kernel.N_LOG))
+    for i in range(theta.size):
+        kernel.init_state(state, counters, z[i], v[i], theta[i], om[i])
+        res, _ = kernel.toss(state, counters, params, NUM.max_events, no_log)
+        assert res == ref[0][i]
+        assert ref[1][i, 4] == counters[0] and ref[1][i, 0] == counters[1]
+        assert ref[2][i, 1] == state[1] and ref[2][i, 4] == state[4]
+
+
+def test_lanes_equal_toss_nickel():
+    z, v, theta, om = _launches(2, 20_000, 1e4)
+    ref = _check((z, v, theta, om, _params(Coin(0.04, 0.4)), NUM.max_events), (0, 0, 0, 0))
+    assert 0 < np.count_nonzero(ref[0] == 2) < 100          # a few edges, as P_e ~ 2e-4
+
+
+@pytest.mark.parametrize("beta, gamma, z_drop", [(0.23, 0.4, 4.0), (0.4, 0.8, 10.0)])
+def test_lanes_equal_toss_low_drops(beta, gamma, z_drop):
+    z, v, theta, om = _launches(3, 20_000, z_drop, 1.0, 3.0)
+    _check((z, v, theta, om, _params(Coin(beta, gamma)), NUM.max_events), (0, 0, 0, 0))
+
+
+def test_lanes_equal_toss_with_friction():
+    coin = Coin(0.23, 0.4)
+    z, v, theta, om = _launches(4, 20_000, 30.0, 1.0, 3.0)
+    args = (z, v, theta, om, _params(coin, mu=0.3), NUM.max_events)
+    ref = _check(args, (0, 0, 1, 0), lane_counts=(3, lanes.LANES))
+    assert N_STATE_FRICTION > N_STATE and np.all(ref[0] != TRUNCATED)
+
+
+def test_lanes_equal_toss_with_every_effect():
+    # rest stop rule, power-law restitution, friction, simultaneous cusp: all flags on
+    coin = Coin(0.4, 0.8)
+    z, v, theta, om = _launches(5, 20_000, 10.0, 1.0, 3.0)
+    args = (z, v, theta, om, _params(coin, mu=0.2, v_ref=1.0, exponent=0.1), NUM.max_events)
+    _check(args, (STOP_REST, LAW_POWER, 1, CUSP_SIMULTANEOUS), lane_counts=(3, lanes.LANES))
+
+
+def test_lanes_equal_toss_simultaneous_cusp():
+    coin = Coin(math.pi / 4, 0.5)
+    z, v, theta, om = _launches(6, 20_000, 100.0)
+    _check((z, v, theta, om, _params(coin), NUM.max_events), (0, 0, 0, CUSP_SIMULTANEOUS),
+           lane_counts=(3, lanes.LANES))
+
+
+def test_lanes_equal_toss_when_the_event_budget_truncates():
+    z, v, theta, om = _launches(7, 5_000, 1e4)
+    num = Numerics(max_events=4)
+    ref = _check((z, v, theta, om, _params(Coin(0.04, 0.4), num), num.max_events), (0, 0, 0, 0))
+    assert np.count_nonzero(ref[0] == TRUNCATED) > 4_000     # most tosses need > 4 events
+
+
+def test_lanes_equal_toss_when_the_iteration_budget_truncates():
+    # max_iter 3: many searches run out of iterations (kernel._flight's BUDGET)
+    z, v, theta, om = _launches(8, 5_000, 10.0)
+    num = Numerics(max_iter=3)
+    ref = _check((z, v, theta, om, _params(Coin(0.04, 0.4), num), num.max_events), (0, 0, 0, 0))
+    n_trunc = np.count_nonzero(ref[0] == TRUNCATED)
+    assert 0 < n_trunc < ref[0].size
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 5, 255, 257, 1000])
+def test_lanes_equal_toss_for_awkward_sizes(n):
+    # n = 0, 1, fewer tosses than lanes, not a multiple of the lane count or of the chunk
+    z, v, theta, om = _launches(9, n, 4.0, 1.0, 2.0)
+    ref = _check((z, v, theta, om, _params(Coin(0.23, 0.4)), NUM.max_events), (0, 0, 0, 0),
+                 lane_counts=(1, 2, 3, lanes.LANES, 7))
+    assert ref[0].shape == (n,)
+
+
+def test_run_batch_is_the_lane_batch():
+    coin = Coin(0.04, 0.4)
+    z, v, theta, om = _launches(10, 3_000, 1e4)
+    res = run_batch(coin, theta, 1e4)
+    ref = _serial((z, v, theta, om, _params(coin), NUM.max_events), (0, 0, 0, 0))
+    assert np.array_equal(res.outcomes, ref[0]) and np.array_equal(res.events, ref[1][:, 4])
+    assert np.array_equal(res.final.view(np.uint8), ref[2].view(np.uint8))
