@@ -25,14 +25,14 @@ import math
 import numpy as np
 from numba import literal_unroll, literally, njit, prange
 
-from .codes import NOT_FIXED, TRUNCATED
+from .codes import BUDGET, NOT_FIXED, TRUNCATED
 from .kernel import (CONTINUE, IN_FLIGHT, N_BATCH_COUNTS, N_FINAL, N_LOG, N_PROBE, event_begin,
                      flight_begin, flight_resolve, init_state, probe_values, toss, toss_result,
                      truncated_before)
 from .params import (C_EVENTS, C_IMPACTS, N_COUNTERS, N_STATE, N_STATE_FRICTION, P_BETA,
                      P_COSB, P_MAX_ITER, P_SINB, S_OMEGA, S_T, S_THETA, S_TURNS, S_V, S_VX, S_Z)
 
-LANES = 4          # tosses interleaved per thread (docs/speed.md, the table of K)
+LANES = 16         # tosses interleaved per thread (docs/speed.md, the table of K)
 CHUNK = 256        # tosses per thread task
 _ROWS = tuple(range(N_PROBE))
 
@@ -79,9 +79,9 @@ def _to_flight(state, counters, params, max_events, stop, friction, cusp):
 
 @njit(cache=True)
 def _refill(lane, nxt, hi, z, v, theta, omega, params, max_events, outcomes, counts, final,
-            states, counters, index, vrest, iters, stop, friction, cusp):
+            states, counters, index, rows, vrest, iters, stop, friction, cusp):
     """Give ``lane`` the chunk's next toss that needs a flight search (tosses that end
-    before one are finished here). Returns the next unused index; index[lane] = -1 when
+    before one are finished here). Returns the next unused index; rows[lane] = -1 when
     the chunk is used up."""
     state, cnt = states[lane], counters[lane]
     while nxt < hi:
@@ -91,11 +91,12 @@ def _refill(lane, nxt, hi, z, v, theta, omega, params, max_events, outcomes, cou
         res = _to_flight(state, cnt, params, max_events, stop, friction, cusp)
         if res == NOT_FIXED:
             index[lane] = i
+            rows[lane] = lane
             vrest[lane] = flight_begin(state, params, friction)
             iters[lane] = 0
             return nxt
         _write(i, res, state, cnt, outcomes, counts, final)
-    index[lane] = -1
+    rows[lane] = -1
     return nxt
 
 
@@ -122,59 +123,84 @@ def _column(p, j):
     return (p[0, j], p[1, j], p[2, j], p[3, j], p[4, j], p[5, j], p[6, j], p[7, j], p[8, j])
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def search_pass(states, counters, rows, params, vrest, iters, x, probe, events, law, friction,
+                cusp):
+    """One flight-search iteration (``kernel.flight_iter``) for every live lane.
+
+    Lane j advances the search of row ``rows[j]`` of ``states`` / ``counters``
+    (rows[j] < 0: the lane is idle), with that search's ``vrest[j]``
+    (``kernel.flight_begin``) and iteration count ``iters[j]``. ``events[j]`` gets
+    CONTINUE, the event code, or BUDGET once the search's ``max_iter`` iterations
+    have run without an event (``kernel._flight``'s rule). ``x`` (4, n) and ``probe``
+    (N_PROBE, n) are scratch. First ``kernel.probe_values`` for all lanes at once
+    (``_probe``, vectorised), then ``kernel.flight_resolve`` lane by lane.
+
+    Compiled without numba's reference counting (``_nrt=False``; it allocates
+    nothing): the row views ``states[r]`` would otherwise cost an atomic increment
+    and decrement each per iteration, which serialise the lanes' memory traffic.
+    """
+    n_lanes = rows.shape[0]
+    max_iter = int(params[P_MAX_ITER])
+    for lane in range(n_lanes):
+        r = rows[lane]
+        if r >= 0:
+            x[0, lane] = states[r, S_Z]
+            x[1, lane] = states[r, S_V]
+            x[2, lane] = states[r, S_OMEGA]
+            x[3, lane] = states[r, S_THETA]
+    _probe(x, params[P_SINB], params[P_COSB], probe)
+    for lane in range(n_lanes):
+        r = rows[lane]
+        if r < 0:
+            continue
+        if iters[lane] < max_iter:
+            iters[lane] += 1
+            events[lane] = flight_resolve(states[r], counters[r], params, vrest[lane],
+                                          _column(probe, lane), law, friction, cusp)
+        else:
+            events[lane] = BUDGET
+
+
 @njit(cache=True, _nrt=False)
 def _chunk(lo, hi, z, v, theta, omega, params, max_events, outcomes, counts, final, states,
-           counters, index, vrest, iters, x, probe, stop, law, friction, cusp):
-    """Tosses lo..hi-1 as interleaved lanes, one per row of ``states`` (module docstring).
-
-    Compiled without numba's reference counting (``_nrt=False``; it allocates nothing):
-    the lane's row views ``states[lane]`` would otherwise cost an atomic increment and
-    decrement each per iteration, which serialise the lanes' memory traffic.
-    """
-    n_lanes = index.shape[0]
-    sinb, cosb = params[P_SINB], params[P_COSB]
-    max_iter = int(params[P_MAX_ITER])
+           counters, index, rows, vrest, iters, x, probe, events, stop, law, friction, cusp):
+    """Tosses lo..hi-1 as interleaved lanes, lane j on row j of ``states`` (module
+    docstring): ``index[j]`` is its toss, ``rows[j]`` = j while it holds one (else -1)."""
+    n_lanes = rows.shape[0]
     beta = params[P_BETA]
     nxt = lo
     live = 0
     for lane in range(n_lanes):
         nxt = _refill(lane, nxt, hi, z, v, theta, omega, params, max_events, outcomes, counts,
-                      final, states, counters, index, vrest, iters, stop, friction, cusp)
-        if index[lane] >= 0:
-            live += 1
+                      final, states, counters, index, rows, vrest, iters, stop, friction, cusp)
+        live += rows[lane] >= 0
     while live > 0:
+        search_pass(states, counters, rows, params, vrest, iters, x, probe, events, law,
+                    friction, cusp)
         for lane in range(n_lanes):
-            x[0, lane] = states[lane, S_Z]
-            x[1, lane] = states[lane, S_V]
-            x[2, lane] = states[lane, S_OMEGA]
-            x[3, lane] = states[lane, S_THETA]
-        _probe(x, sinb, cosb, probe)
-        for lane in range(n_lanes):
-            i = index[lane]
-            if i < 0:
+            if rows[lane] < 0 or events[lane] == CONTINUE:
                 continue
             state, cnt = states[lane], counters[lane]
-            if iters[lane] < max_iter:              # kernel._flight's iteration budget
-                iters[lane] += 1
-                event = flight_resolve(state, cnt, params, vrest[lane], _column(probe, lane),
-                                       law, friction, cusp)
-                if event == CONTINUE:
+            res = toss_result(events[lane], state, beta)   # BUDGET: TRUNCATED
+            if res == NOT_FIXED:
+                res = _to_flight(state, cnt, params, max_events, stop, friction, cusp)
+                if res == NOT_FIXED:                    # the next flight search of this toss
+                    vrest[lane] = flight_begin(state, params, friction)
+                    iters[lane] = 0
                     continue
-                res = toss_result(event, state, beta)
-                if res == NOT_FIXED:
-                    res = _to_flight(state, cnt, params, max_events, stop, friction, cusp)
-                    if res == NOT_FIXED:            # the next flight search of this toss
-                        vrest[lane] = flight_begin(state, params, friction)
-                        iters[lane] = 0
-                        continue
-            else:
-                res = TRUNCATED                     # BUDGET: the search's iterations ran out
-            _write(i, res, state, cnt, outcomes, counts, final)
+            _write(index[lane], res, state, cnt, outcomes, counts, final)
             nxt = _refill(lane, nxt, hi, z, v, theta, omega, params, max_events, outcomes,
-                          counts, final, states, counters, index, vrest, iters, stop, friction,
-                          cusp)
-            if index[lane] < 0:
-                live -= 1
+                          counts, final, states, counters, index, rows, vrest, iters, stop,
+                          friction, cusp)
+            live -= rows[lane] < 0
+
+
+@njit(cache=True)
+def lane_scratch(n_lanes):
+    """The per-lane arrays of ``search_pass``: rows, vrest, iters, x, probe, events."""
+    return (np.full(n_lanes, -1, np.int64), np.zeros(n_lanes), np.zeros(n_lanes, np.int64),
+            np.zeros((4, n_lanes)), np.empty((N_PROBE, n_lanes)), np.zeros(n_lanes, np.int64))
 
 
 @njit(cache=True, parallel=True)
@@ -199,13 +225,10 @@ def toss_batch_lanes(z, v, theta, omega, params, max_events, n_lanes, stop, law,
         states = np.empty((n_lanes, n_state))
         counters = np.zeros((n_lanes, N_COUNTERS), np.int64)
         index = np.empty(n_lanes, np.int64)
-        vrest = np.empty(n_lanes)
-        iters = np.empty(n_lanes, np.int64)
-        x = np.empty((4, n_lanes))
-        probe = np.empty((N_PROBE, n_lanes))
+        rows, vrest, iters, x, probe, events = lane_scratch(n_lanes)
         _chunk(ic * CHUNK, min(n, (ic + 1) * CHUNK), z, v, theta, omega, params, max_events,
-               outcomes, counts, final, states, counters, index, vrest, iters, x, probe, stop,
-               law, friction, cusp)
+               outcomes, counts, final, states, counters, index, rows, vrest, iters, x, probe,
+               events, stop, law, friction, cusp)
     return outcomes, counts, final
 
 

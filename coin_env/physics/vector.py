@@ -1,8 +1,10 @@
 """One event for every toss of a batch, in one compiled call: the passive vector env's step.
 
 ``step_batch_fx`` advances each row of an (n, n_state) state array (with its row of an
-(n, N_COUNTERS) counter array) by one call of ``kernel.next_event`` -- the function
-``kernel.toss`` loops over, so there is still one physics. It classifies a toss whose
+(n, N_COUNTERS) counter array) by one event, ``kernel.next_event``'s -- the function
+``kernel.toss`` loops over, so there is still one physics: ``next_event`` is
+``kernel.event_begin`` and, in flight, the search ``flight_begin`` + ``flight_iter``,
+which runs here for ``lanes.LANES`` rows interleaved (``lanes.search_pass``). It classifies a toss whose
 episode ended with ``kernel.toss``'s rules: event FIXED (the stop rule) gives the
 outcome of theta (``kernel.outcome``); event BUDGET, or ``max_events`` events used with
 the outcome not fixed, gives TRUNCATED. An ended toss restarts at once from its next
@@ -29,7 +31,8 @@ from numba import literally, njit, prange
 
 from .codes import BUDGET, FIXED, LAUNCH, NOT_FIXED, TRUNCATED
 from .impact import energy
-from .kernel import init_state, is_fixed, next_event, outcome
+from .kernel import CONTINUE, IN_FLIGHT, event_begin, flight_begin, init_state, is_fixed, outcome
+from .lanes import LANES, lane_scratch, search_pass
 from .params import (C_EVENTS, C_IMPACTS, C_LIFTOFFS, C_SLIDES, N_STATE, P_BETA, P_K2, S_OMEGA,
                      S_T, S_THETA, S_TURNS, S_V, S_VX, S_Z)
 
@@ -73,31 +76,92 @@ def _start(state, counters, launch):
         state[S_VX] = 0.0
 
 
+@njit(cache=True, inline="always")
+def _finish_row(i, event, states, counters, params, max_events, launches, draws, pos, obs,
+                info, final_obs, final_info, codes, stop, friction):
+    """Row i after its event: its code (``kernel.toss``'s rules), observation and info,
+    and the same-step autoreset of an ended toss."""
+    state = states[i]
+    cnt = counters[i]
+    k2 = params[P_K2]
+    code = NOT_FIXED
+    if event == FIXED:
+        code = outcome(state[S_THETA], params[P_BETA])
+    elif event == BUDGET or (cnt[C_EVENTS] >= max_events
+                             and not is_fixed(state, cnt, params, stop, friction)):
+        code = TRUNCATED                                # kernel.toss's truncation rule
+    codes[i] = code
+    launch = launches[i]
+    if code == NOT_FIXED:
+        _observe(obs, info, i, state, cnt, event, launch, k2)
+        return
+    _observe(final_obs, final_info, i, state, cnt, event, launch, k2)
+    for j in range(launch.shape[0]):                   # same-step autoreset
+        launch[j] = draws[i, pos[i], j]
+    pos[i] += 1
+    _start(state, cnt, launch)
+    _observe(obs, info, i, state, cnt, LAUNCH, launch, k2)
+
+
+@njit(cache=True)
+def _take_row(lane, nxt, hi, states, counters, params, max_events, launches, draws, pos, obs,
+              info, final_obs, final_info, codes, rows, vrest, iters, stop, friction, cusp):
+    """Start the next rows' events (``kernel.event_begin``) until one needs a flight search,
+    which ``lane`` takes (rows[lane] = its row, or -1 when the rows are used up); the
+    other rows are finished at once. Returns the next unused row."""
+    while nxt < hi:
+        i = nxt
+        nxt += 1
+        event = event_begin(states[i], counters[i], params, stop, friction, cusp)
+        if event == IN_FLIGHT:
+            rows[lane] = i
+            vrest[lane] = flight_begin(states[i], params, friction)
+            iters[lane] = 0
+            return nxt
+        _finish_row(i, event, states, counters, params, max_events, launches, draws, pos, obs,
+                    info, final_obs, final_info, codes, stop, friction)
+    rows[lane] = -1
+    return nxt
+
+
+@njit(cache=True, _nrt=False)
+def _step_lanes(lo, hi, states, counters, params, max_events, launches, draws, pos, obs, info,
+                final_obs, final_info, codes, rows, vrest, iters, x, probe, events, stop, law,
+                friction, cusp):
+    """Rows lo..hi-1, one event each, with the flight searches interleaved in lanes
+    (``lanes.search_pass``): ``kernel.next_event`` is ``event_begin``, then in flight
+    ``flight_begin`` and ``flight_iter`` until the event, as here."""
+    nxt = lo
+    live = 0
+    for lane in range(rows.shape[0]):
+        nxt = _take_row(lane, nxt, hi, states, counters, params, max_events, launches, draws,
+                        pos, obs, info, final_obs, final_info, codes, rows, vrest, iters, stop,
+                        friction, cusp)
+        live += rows[lane] >= 0
+    while live > 0:
+        search_pass(states, counters, rows, params, vrest, iters, x, probe, events, law,
+                    friction, cusp)
+        for lane in range(rows.shape[0]):
+            i = rows[lane]
+            if i < 0 or events[lane] == CONTINUE:
+                continue
+            _finish_row(i, events[lane], states, counters, params, max_events, launches, draws,
+                        pos, obs, info, final_obs, final_info, codes, stop, friction)
+            nxt = _take_row(lane, nxt, hi, states, counters, params, max_events, launches,
+                            draws, pos, obs, info, final_obs, final_info, codes, rows, vrest,
+                            iters, stop, friction, cusp)
+            live -= rows[lane] < 0
+
+
 @njit(cache=True)
 def step_rows(lo, hi, states, counters, params, max_events, launches, draws, pos, obs, info,
               final_obs, final_info, codes, stop, law, friction, cusp):
-    """Rows lo..hi-1 of ``step_batch_fx`` (the arguments are described there)."""
-    beta, k2 = params[P_BETA], params[P_K2]
-    for i in range(lo, hi):
-        state = states[i]
-        cnt = counters[i]
-        event = next_event(state, cnt, params, stop, law, friction, cusp)
-        code = NOT_FIXED
-        if event == FIXED:
-            code = outcome(state[S_THETA], beta)
-        elif event == BUDGET or (cnt[C_EVENTS] >= max_events
-                                 and not is_fixed(state, cnt, params, stop, friction)):
-            code = TRUNCATED                            # kernel.toss's truncation rule
-        codes[i] = code
-        launch = launches[i]
-        if code == NOT_FIXED:
-            _observe(obs, info, i, state, cnt, event, launch, k2)
-            continue
-        _observe(final_obs, final_info, i, state, cnt, event, launch, k2)
-        launch[:] = draws[i, pos[i]]                    # same-step autoreset
-        pos[i] += 1
-        _start(state, cnt, launch)
-        _observe(obs, info, i, state, cnt, LAUNCH, launch, k2)
+    """Rows lo..hi-1 of ``step_batch_fx`` (the arguments are described there), their
+    flight searches ``lanes.LANES`` at a time (``_step_lanes``)."""
+    rows, vrest, iters, x, probe, events = lane_scratch(LANES)
+    _step_lanes(lo, hi, states, counters, params, max_events, launches, draws, pos, obs, info,
+                final_obs, final_info, codes, rows, vrest, iters, x, probe, events, stop, law,
+                friction, cusp)
 
 
 @njit(cache=True, parallel=True)
