@@ -86,8 +86,9 @@ def probe_values(z, v, om, theta, sinb, cosb):
     step, the smallest of the four corners' eq. (7) roots (Q_T0.., corner order;
     curvature bound eq. 8; ``flight.free_roots``); t_up = 2(1 - Z)/(V + sqrt(V^2 +
     2(Z - 1))), the time the rising centre takes to reach Z = 1 (the excursion skip;
-    meaningful only for V > 0 and V^2 + 2(Z - 1) > 0). Pure arithmetic with selects, no branches: the lane batch evaluates it for all
-    lanes in one vectorised loop (``lanes._probe``).
+    meaningful only for V > 0 and V^2 + 2(Z - 1) > 0). Pure arithmetic with selects, no
+    branches: the lane batch evaluates it for all lanes in one vectorised loop
+    (``lanes._probe``).
     """
     st, ct = sincos(theta)
     curv = 0.5 * (1.0 + om * om)                            # eq. (8) bound

@@ -203,6 +203,12 @@ def lane_scratch(n_lanes):
             np.zeros((4, n_lanes)), np.empty((N_PROBE, n_lanes)), np.zeros(n_lanes, np.int64))
 
 
+@njit(cache=True)
+def _outputs(n):
+    """The batch outputs for n tosses: outcomes, counters and final states."""
+    return np.empty(n, np.int8), np.empty((n, N_BATCH_COUNTS), np.int32), np.empty((n, N_FINAL))
+
+
 @njit(cache=True, parallel=True)
 def toss_batch_lanes(z, v, theta, omega, params, max_events, n_lanes, stop, law, friction, cusp):
     """``toss_batch_fx`` with ``n_lanes`` tosses interleaved per thread (>= 1).
@@ -216,12 +222,9 @@ def toss_batch_lanes(z, v, theta, omega, params, max_events, n_lanes, stop, law,
     friction = literally(friction)
     cusp = literally(cusp)
     n = theta.shape[0]
-    outcomes = np.empty(n, np.int8)
-    counts = np.empty((n, N_BATCH_COUNTS), np.int32)
-    final = np.empty((n, N_FINAL))
+    outcomes, counts, final = _outputs(n)
     n_state = N_STATE_FRICTION if friction else N_STATE
-    n_chunks = (n + CHUNK - 1) // CHUNK
-    for ic in prange(n_chunks):
+    for ic in prange((n + CHUNK - 1) // CHUNK):
         states = np.empty((n_lanes, n_state))
         counters = np.zeros((n_lanes, N_COUNTERS), np.int64)
         index = np.empty(n_lanes, np.int64)
@@ -269,12 +272,9 @@ def toss_batch_serial(z, v, theta, omega, params, max_events, stop, law, frictio
     friction = literally(friction)
     cusp = literally(cusp)
     n = theta.shape[0]
-    outcomes = np.empty(n, np.int8)
-    counts = np.empty((n, N_BATCH_COUNTS), np.int32)
-    final = np.empty((n, N_FINAL))
+    outcomes, counts, final = _outputs(n)
     n_state = N_STATE_FRICTION if friction else N_STATE
-    n_chunks = (n + CHUNK - 1) // CHUNK
-    for ic in prange(n_chunks):
+    for ic in prange((n + CHUNK - 1) // CHUNK):
         state = np.empty(n_state)
         counters = np.zeros(N_COUNTERS, np.int64)
         no_log = np.empty((0, N_LOG))

@@ -4,8 +4,8 @@
 (n, N_COUNTERS) counter array) by one event, ``kernel.next_event``'s -- the function
 ``kernel.toss`` loops over, so there is still one physics: ``next_event`` is
 ``kernel.event_begin`` and, in flight, the search ``flight_begin`` + ``flight_iter``,
-which runs here for ``lanes.LANES`` rows interleaved (``lanes.search_pass``). It classifies a toss whose
-episode ended with ``kernel.toss``'s rules: event FIXED (the stop rule) gives the
+which runs here for ``lanes.LANES`` rows interleaved (``lanes.search_pass``). It
+classifies a toss whose episode ended with ``kernel.toss``'s rules: event FIXED (the stop rule) gives the
 outcome of theta (``kernel.outcome``); event BUDGET, or ``max_events`` events used with
 the outcome not fixed, gives TRUNCATED. An ended toss restarts at once from its next
 launch (same-step autoreset): the next unused launch (Z_d, theta_d, V_d, omega_d) of its
