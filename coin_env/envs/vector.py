@@ -174,7 +174,11 @@ def _object_rows(a: np.ndarray, rows: np.ndarray, n: int) -> np.ndarray:
     """An (n,) object array holding row j of ``a`` (a view) at index rows[j], None elsewhere
     (Gymnasium's ``final_obs``)."""
     out = np.empty(n, dtype=object)                 # numpy fills object arrays with None
-    out[rows] = np.fromiter(a, dtype=object, count=len(rows))
+    if len(rows) < 16:                              # np.fromiter's set-up costs more here
+        for i, row in zip(rows.tolist(), a):
+            out[i] = row
+    else:
+        out[rows] = np.fromiter(a, dtype=object, count=len(rows))
     return out
 
 

@@ -31,7 +31,8 @@ from numba import literally, njit, prange
 
 from .codes import BUDGET, FIXED, LAUNCH, NOT_FIXED, TRUNCATED
 from .impact import energy
-from .kernel import CONTINUE, IN_FLIGHT, event_begin, flight_begin, init_state, is_fixed, outcome
+from .kernel import (CONTINUE, IN_FLIGHT, event_begin, flight_begin, init_state, is_fixed,
+                     next_event, outcome)
 from .lanes import LANES, lane_scratch, search_pass
 from .params import (C_EVENTS, C_IMPACTS, C_LIFTOFFS, C_SLIDES, N_STATE, P_BETA, P_K2, S_OMEGA,
                      S_T, S_THETA, S_TURNS, S_V, S_VX, S_Z)
@@ -157,7 +158,15 @@ def _step_lanes(lo, hi, states, counters, params, max_events, launches, draws, p
 def step_rows(lo, hi, states, counters, params, max_events, launches, draws, pos, obs, info,
               final_obs, final_info, codes, stop, law, friction, cusp):
     """Rows lo..hi-1 of ``step_batch_fx`` (the arguments are described there), their
-    flight searches ``lanes.LANES`` at a time (``_step_lanes``)."""
+    flight searches ``lanes.LANES`` at a time (``_step_lanes``); fewer rows than lanes
+    take one ``kernel.next_event`` each (the lanes' set-up costs more than they save:
+    2.3 us of a 4.3 us step at one sub-env)."""
+    if hi - lo < LANES:
+        for i in range(lo, hi):
+            event = next_event(states[i], counters[i], params, stop, law, friction, cusp)
+            _finish_row(i, event, states, counters, params, max_events, launches, draws, pos, obs,
+                        info, final_obs, final_info, codes, stop, friction)
+        return
     rows, vrest, iters, x, probe, events = lane_scratch(LANES)
     _step_lanes(lo, hi, states, counters, params, max_events, launches, draws, pos, obs, info,
                 final_obs, final_info, codes, rows, vrest, iters, x, probe, events, stop, law,
