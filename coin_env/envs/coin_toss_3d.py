@@ -20,6 +20,7 @@ from ..physics.disc_flight import disc_energy
 from ..physics.disc_impact import locked_energy, outcome_3d
 from ..physics.disc_params import C_EVENTS, C_IMPACTS, D_NX, D_NZ, D_T, D_TRAPPED, D_Z, Launch3D, pack_3d
 from ..physics.disc_simulate import new_state_3d
+from ..physics.simulate import _fx_entry
 from ..scenes import Scene
 
 _EVENT_LABELS = tuple(Event(i).label for i in range(len(Event)))
@@ -61,7 +62,8 @@ def frame(state, beta: float, i1: float, i3: float, event, outcome):
 
 
 class CoinToss3DEnv(gym.Env):
-    """A 3D disc tossed onto a frictionless floor, event by event.
+    """A 3D disc tossed onto the floor, event by event (frictionless, or with the scene's
+    Coulomb friction at the impacts of the bouncing phase, docs/disc3d.md).
 
     ``scene``: a 3D scene (a preset name, a TOML path, a dict or a ``Scene`` with a ``[disc]``
     section; default ``"nickel-3d"``); each reset draws one launch from it with the env's
@@ -69,8 +71,8 @@ class CoinToss3DEnv(gym.Env):
 
     Observation (float64, (12,)): centre height z, velocity (v_x, v_y, v_z), unit axis n,
     angular velocity omega (space frame), energy E and E minus the locked energy (the stop
-    rule is E - locked < 1, docs/disc3d.md). Action: ``Discrete(1)`` (let the toss run to
-    its next event). Terminated once the outcome is fixed; truncated when the work budget
+    rule is E - locked < 1, docs/disc3d.md; with friction, E < 1 while the disc bounces).
+    Action: ``Discrete(1)`` (let the toss run to its next event). Terminated once the outcome is fixed; truncated when the work budget
     runs out or the disc rocks for ever across a basin boundary (``info["undecided"]``).
     The observation box is bounded by the largest launch energy, with angular-velocity
     spreads cut at 10 standard deviations (a launch beyond is redrawn).
@@ -83,9 +85,6 @@ class CoinToss3DEnv(gym.Env):
         self.scene = Scene.load(scene)
         if self.scene.disc is None:
             raise ValueError("scene must have a [disc] section (a 3D scene), e.g. 'nickel-3d'")
-        if self.scene.floor.mu > 0.0:     # friction at impacts (disc_friction) runs in batches only
-            raise ValueError("floor.mu: CoinToss3D-v0 is frictionless; a 3D friction scene runs through "
-                             "coin-toss simulate/estimate (docs/disc3d.md)")
         if target not in _TARGETS:
             raise ValueError(f"target must be one of {', '.join(_TARGETS)}, got {target!r}")
         if render_mode not in (None, "rgb_array"):
@@ -94,7 +93,10 @@ class CoinToss3DEnv(gym.Env):
         self.disc = disc_of(self.scene)
         self.render_mode = render_mode
         self._target = _TARGETS[target]
-        self._params = pack_3d(self.disc, self.scene.numerics())
+        mu = self.scene.floor.mu          # Coulomb friction at impacts (disc_friction.py), or none
+        self._params = pack_3d(self.disc, self.scene.numerics(), mu=mu)
+        self._friction = 1 if mu > 0.0 else 0
+        self._next_event = None           # the friction specialisation's entry point, on first use
         self._max_events = self.scene.rules.max_events
         # bounds from the largest launch energy (angular-velocity spreads cut at 10 sd)
         self._dists = self.scene.launch_dists()
@@ -144,7 +146,12 @@ class CoinToss3DEnv(gym.Env):
         if not self.action_space.contains(action):
             raise ValueError(f"action must be 0, got {action!r}")
         s, c = self._state, self._counters
-        event = dk.next_event_3d(s, c, self._params)
+        if self._friction:
+            if self._next_event is None:
+                self._next_event = _fx_entry(dk.next_event_3d_fx, (s, c, self._params), (1,))
+            event = self._next_event(s, c, self._params, 1)
+        else:
+            event = dk.next_event_3d(s, c, self._params)
         terminated = truncated = False
         reward, outcome = 0.0, None
         if event == FIXED:
@@ -159,6 +166,11 @@ class CoinToss3DEnv(gym.Env):
             truncated, outcome = True, "truncated"
         self._info = self._make_info(event, outcome)
         return self._obs(), reward, terminated, truncated, dict(self._info)
+
+    def __getstate__(self):
+        d = self.__dict__.copy()
+        d["_next_event"] = None           # a compiled entry point: resolved again on first use
+        return d
 
     def render(self):
         if self.render_mode is None:

@@ -201,7 +201,8 @@ class CoinToss3DVectorEnv(VectorEnv):
         codes = np.empty(n, np.int8)
         key, step = _STEPS[n < _SERIAL_BELOW]
         first_call(key, step, self._states, self._counters, self._env._params, self._env._max_events,
-                   self._draws.values, self._draws.pos, obs, table, final_obs, final_table, codes)
+                   self._draws.values, self._draws.pos, obs, table, final_obs, final_table, codes,
+                   self._env._friction)
         ended = codes != NOT_FIXED
         truncations = codes == TRUNCATED
         terminations = ended & ~truncations

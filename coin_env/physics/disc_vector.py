@@ -79,13 +79,16 @@ def _start(state, counters, la, params):
 
 @njit(cache=True)
 def step_rows_3d(lo, hi, states, counters, params, max_events, draws, pos, obs, info,
-                 final_obs, final_info, codes):
+                 final_obs, final_info, codes, friction):
     """Rows lo..hi-1 of ``step_batch_3d`` (the arguments are described there)."""
     beta = params[Q_BETA]
     for i in range(lo, hi):
         state = states[i]
         cnt = counters[i]
-        event = next_event_3d(state, cnt, params)
+        if friction:                                    # next_event_3d's friction literal
+            event = next_event_3d(state, cnt, params, 1)
+        else:
+            event = next_event_3d(state, cnt, params)
         code = NOT_FIXED
         if event == FIXED:                              # CoinToss3DEnv.step's classification
             code = TRUNCATED if state[D_TRAPPED] == 2.0 else outcome_3d(state[D_NZ], beta)
@@ -103,7 +106,7 @@ def step_rows_3d(lo, hi, states, counters, params, max_events, draws, pos, obs, 
 
 @njit(cache=True, parallel=True)
 def step_batch_3d(states, counters, params, max_events, draws, pos, obs, info, final_obs,
-                  final_info, codes):
+                  final_info, codes, friction):
     """Advance every 3D toss by one event, restarting the ended ones; threads over chunks of rows.
 
     states (n, N_DSTATE) and counters (n, N_DCOUNTERS) are updated in place; ``draws``
@@ -111,21 +114,22 @@ def step_batch_3d(states, counters, params, max_events, draws, pos, obs, info, f
     is advanced. Outputs: ``obs`` (n, 12) and ``info`` (N_INFO, n) of the state returned,
     ``final_obs`` / ``final_info`` (written only for the ended rows) and ``codes`` (int8,
     (n,)): NOT_FIXED for a running toss, else its outcome code (HEADS, TAILS, EDGE or
-    TRUNCATED).
+    TRUNCATED). ``friction`` 1 runs ``next_event_3d`` with Coulomb friction at the impacts
+    (mu = params[Q_MU]; its literal specialisation, chosen per row), 0 the frictionless one.
     """
     n = states.shape[0]
     n_chunks = (n + CHUNK - 1) // CHUNK
     for c in prange(n_chunks):
         step_rows_3d(c * CHUNK, min(n, (c + 1) * CHUNK), states, counters, params, max_events,
-                     draws, pos, obs, info, final_obs, final_info, codes)
+                     draws, pos, obs, info, final_obs, final_info, codes, friction)
 
 
 @njit(cache=True)
 def step_serial_3d(states, counters, params, max_events, draws, pos, obs, info, final_obs,
-                   final_info, codes):
+                   final_info, codes, friction):
     """``step_batch_3d`` in the calling thread (for small batches)."""
     step_rows_3d(0, states.shape[0], states, counters, params, max_events, draws, pos, obs, info,
-                 final_obs, final_info, codes)
+                 final_obs, final_info, codes, friction)
 
 
 @njit(cache=True)

@@ -13,6 +13,7 @@ from gymnasium.vector import AutoresetMode
 import coin_env  # noqa: F401  (registers CoinToss3D-v0)
 from coin_env.envs.coin_toss_3d import CoinToss3DEnv
 from coin_env.envs.vector_3d import CoinToss3DVectorEnv, _LaunchDraws3D, _launch_row
+from coin_env.physics import Outcome
 from coin_env.physics import disc_vector as dv
 
 from .helpers import assert_vector_matches_single_envs
@@ -45,8 +46,9 @@ def test_make_vec_with_the_vector_entry_point():
     ref.close()
 
 
-@pytest.mark.parametrize("scene, steps", [("nickel-3d", 200), ("nickel-3d-sphere", 200), ("nickel-3d-plane", 120)],
-                         ids=["tilt", "sphere", "plane"])
+@pytest.mark.parametrize("scene, steps", [("nickel-3d", 200), ("nickel-3d-sphere", 200), ("nickel-3d-plane", 120),
+                                          ("nut-GH-15cm-3d-mu", 60)],
+                         ids=["tilt", "sphere", "plane", "friction"])
 def test_equals_single_envs_exactly_at_n_1024(scene, steps):
     # every output of every step and every info array (final_obs / final_info included),
     # bit for bit, against a SyncVectorEnv of 1024 single envs seeded 5, 6, ...
@@ -186,3 +188,29 @@ def test_bad_input_is_refused_with_one_line():
     for bad in (np.zeros(3, dtype=np.int64), np.ones(2, dtype=np.int64), 0):
         with pytest.raises(ValueError, match="actions"):
             vec.step(bad)
+
+
+def test_single_3d_env_with_friction_runs_the_friction_kernel():
+    # the env's episodes are the batch kernel's tosses (friction specialisation) on its launches
+    from coin_env.physics.disc_simulate import run_batch_3d
+    from coin_env.scene3d import disc_of
+    env = gym.make("CoinToss3D-v0", scene="nut-GH-15cm-3d-mu").unwrapped
+    check_env(env, skip_render_check=True)
+    outcomes, launches = [], []
+    for seed in range(40):
+        env.reset(seed=seed)
+        la = env._launch
+        launches.append(la)
+        while True:
+            _, _, term, trunc, info = env.step(0)
+            if term or trunc:
+                outcomes.append(info["outcome"])
+                break
+    s = env.scene
+    z = np.array([la.z for la in launches])
+    v, n, w = (np.array([getattr(la, k) for la in launches]) for k in ("v", "n", "omega"))
+    res = run_batch_3d(disc_of(s), z, v, n, w, s.numerics(), mu=s.floor.mu)
+    assert outcomes == [Outcome(int(c)).label for c in res.outcomes]
+    plain = run_batch_3d(disc_of(s), z, v, n, w, s.numerics())
+    assert not np.array_equal(res.impacts, plain.impacts)      # friction changed the tosses
+    pickle.loads(pickle.dumps(env))

@@ -385,7 +385,8 @@ def test_friction_scene_runs_the_friction_kernel():
 
 
 
-def test_the_3d_env_rejects_a_friction_scene_with_a_one_line_error():
+def test_the_3d_env_takes_a_friction_scene():
+    # (tests/envs/test_vector_env_3d.py checks its episodes against the batch kernel)
     from coin_env.envs.coin_toss_3d import CoinToss3DEnv
-    with pytest.raises(ValueError, match="floor.mu"):
-        CoinToss3DEnv(scene="nickel-3d-mu")
+    env = CoinToss3DEnv(scene="nickel-3d-mu")
+    assert env._friction == 1 and env._params[10] == 0.3       # disc_params.Q_MU
