@@ -74,13 +74,17 @@ def _edges(scene, launch, counter, rng=None):
     ``launch`` ({theta, z_drop, v_drop, omega_drop}: arrays or scalars, ``Scene.draw_launch``).
 
     A 3D scene (``scene.disc``) draws its launches with ``rng`` (theta first, as in 2D);
-    without ``rng`` it is dropped at theta in its vertical plane (``scene3d.planar_edges``).
+    without ``rng`` a planar one is dropped at theta in its vertical plane
+    (``scene3d.planar_edges``) and any other takes theta as its axis variable with the
+    rest of the launch from ``hash_uniforms`` (``_hashed_launches``).
     """
     theta = launch["theta"]
     if scene.disc is not None:
         from . import scene3d
-        if rng is None:
+        if rng is None and scene.disc.planar:
             res = scene3d.planar_edges(scene, theta)
+        elif rng is None:
+            res = scene3d.run_launches(scene, *_hashed_launches(scene, theta))
         else:
             res = scene3d.simulate(scene, theta.shape[0], rng)
         _count(counter, res.outcomes.shape[0], np.count_nonzero(res.edge), np.count_nonzero(res.truncated))
@@ -215,16 +219,9 @@ class SceneIndicator:
         theta = np.ascontiguousarray(theta, dtype=np.float64)
         counts: dict = {}
         out = np.empty(theta.shape[0], dtype=bool)
-        hashed = self.scene.disc is not None and not self.scene.disc.planar
         for start in range(0, theta.shape[0], BATCH):
-            x = theta[start:start + BATCH]
-            if hashed:
-                from . import scene3d
-                res = scene3d.run_launches(self.scene, *_hashed_launches(self.scene, x))
-                _count(counts, x.shape[0], np.count_nonzero(res.edge), np.count_nonzero(res.truncated))
-                out[start:start + BATCH] = res.edge
-            else:
-                out[start:start + BATCH] = _edges(self.scene, _fixed_launch(self.scene, x), counts)
+            out[start:start + BATCH] = _edges(self.scene, _fixed_launch(self.scene, theta[start:start + BATCH]),
+                                              counts)
         return out, counts
 
     fold = SceneSampler.fold
