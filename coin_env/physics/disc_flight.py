@@ -195,47 +195,99 @@ def curvature_3d(wx, wy, wz, op, os_, i1, i3, nx, ny, nz, lx, ly, lz):
 
 
 @njit(cache=True, inline="always")
-def lowest_height_at(state, t, sg, h, r, i1):
-    """Exact height of the lowest point of rim circle ``sg`` after free flight over time t:
-    z(t) + sg h n_z(t) - R sqrt(1 - n_z(t)^2), with n(t) the rotation of n about L-hat."""
-    z = state[D_Z] + t * (state[D_VZ] - 0.5 * t)
-    lx, ly, lz = state[D_LX], state[D_LY], state[D_LZ]
-    nx, ny, nz = state[D_NX], state[D_NY], state[D_NZ]
-    ll = math.sqrt(lx * lx + ly * ly + lz * lz)
-    if ll > 0.0:
-        kx, ky, kz = lx / ll, ly / ll, lz / ll
-        a = ll / i1 * t
-        c, s = math.cos(a), math.sin(a)
-        nz = nz * c + (kx * ny - ky * nx) * s + kz * (kx * nx + ky * ny + kz * nz) * (1.0 - c)
-    nz = min(1.0, max(-1.0, nz))
-    return z + sg * h * nz - r * math.sqrt(1.0 - nz * nz)
+def _window_ok(c1, a2, c3, w24, t):
+    """c1 + a2 s + c3 s^2 - w24 s^3 >= 0 on [0, t]: its Bernstein coefficients on [0, t] are >= 0."""
+    b1 = a2 * t
+    b2 = c3 * t * t
+    b3 = -w24 * t * t * t
+    return (c1 >= 0.0 and c1 + b1 / 3.0 >= 0.0 and c1 + (2.0 * b1 + b2) / 3.0 >= 0.0
+            and c1 + b1 + b2 + b3 >= 0.0)
 
 
 @njit(cache=True)
-def checked_window(state, t_safe, t_step, sg, h, r, i1, level=0.0):
-    """Shorten a lift-window step that would carry circle ``sg`` through the floor.
+def lift_window_3d(state, sg, h, r, i1, eps2, t_hint):
+    """A time T >= 0 before which no point of rim circle ``sg`` can reach the floor, for a
+    circle whose lowest point rests on it while lifting (the 3D ``flight.lift_window``).
 
-    Off the plane the lift window (2D ``lift_window`` on the lowest point's derivatives,
-    with the body bound for the fourth derivative) is not a proven bound. Its extension
-    beyond ``t_safe`` (the rigorous F-root) is checked on 16 points of the exact lowest
-    height; at the first point at or below the floor the step ends at the sample before
-    it, and a failure at the first sample refines the window 16-fold (up to 12 times).
-    Returns the step. Sampling, not a proof: named in docs/disc3d.md. ``level`` is the
-    height counted as through the floor (0; the friction kernel passes -contact_tol, so a
-    point that starts a round-off below the floor and rises does not stall the search).
+    Proven, for every point of the circle at once. The circle's lowest height is exactly
+    m(t) = z(t) + sg h n_z(t) - R |n_h(t)|, with n(t) = k (k.n) + a cos(W t) + b sin(W t),
+    k = L-hat, a = n - k (k.n), b = k x n, W = Omega_p (the spin about the axis moves no
+    point of the circle's lowest height). With P the cubic Taylor polynomial of n at 0,
+    |n^(4)| <= W^4 rho (rho = |a|) bounds |n_h - P_h| and |n_z - P_z| by W^4 rho t^4/24.
+    |P_h(t)| <= X + Y^2/(2 X) (X, Y its components along n_h and across it, X > 0), or
+    <= |n_h| + |P_h'| t + |P_h''/2| t^2 + |P_h'''/6| t^3 (the triangle inequality, any
+    tilt, the face-flat one included). So m(t) >= m(0) + t (c1 + a2 t + c3 t^2 - w t^3/24),
+    w = (R + h) rho W^4, on [0, T]; T is halved from ``t_hint`` until that cubic has
+    non-negative Bernstein coefficients on [0, T]. As in the 2D window, m(0) >= 0, a
+    resting normal speed m'(0) in [-u_rest, 0) counts as zero, and so does an envelope
+    acceleration m''/2 within eps2/2 below zero (the tolerance of ``corner_lifts``).
+    Returns 0.0 if no T down to 2^-40 of the hint is certified.
     """
-    span = t_step - t_safe
-    for _ in range(12):
-        if not span > 0.0:
-            return t_safe
-        first_bad = 0
-        for j in range(1, 17):
-            if lowest_height_at(state, t_safe + span * j / 16.0, sg, h, r, i1) <= level:
-                first_bad = j
+    lx, ly, lz = state[D_LX], state[D_LY], state[D_LZ]
+    ll = math.sqrt(lx * lx + ly * ly + lz * lz)
+    if ll == 0.0 or not t_hint > 0.0:
+        return 0.0                                  # n is fixed: m'' = -1, nothing lifts
+    nx, ny, nz = state[D_NX], state[D_NY], state[D_NZ]
+    kx, ky, kz = lx / ll, ly / ll, lz / ll
+    kn = kx * nx + ky * ny + kz * nz
+    ax, ay, az = nx - kn * kx, ny - kn * ky, nz - kn * kz
+    bx, by, bz = ky * nz - kz * ny, kz * nx - kx * nz, kx * ny - ky * nx
+    om = ll / i1
+    o2 = om * om
+    o3 = o2 * om
+    # rho = |a| = |b| (their computed norms, not sqrt(1 - kn^2), which cancels near L || n)
+    rho = max(math.sqrt(ax * ax + ay * ay + az * az), math.sqrt(bx * bx + by * by + bz * bz))
+    w24 = (r + h) * rho * o2 * o2 / 24.0
+    # z(t) + sg h P_z(t) = z + z1 t + z2 t^2 + z3 t^3
+    z1 = state[D_VZ] + sg * h * om * bz
+    z2 = -0.5 - 0.5 * sg * h * o2 * az
+    z3 = -sg * h * o3 * bz / 6.0
+    # P_h' = W b_h, P_h''/2 = -W^2 a_h/2, P_h'''/6 = -W^3 b_h/6
+    p1x, p1y = om * bx, om * by
+    p2x, p2y = -0.5 * o2 * ax, -0.5 * o2 * ay
+    p3x, p3y = -o3 * bx / 6.0, -o3 * by / 6.0
+    best = 0.0
+    s = math.sqrt(nx * nx + ny * ny)
+    ex, ey = (nx / s, ny / s) if s > 0.0 else (1.0, 0.0)
+    x1 = p1x * ex + p1y * ey
+    tri1 = z1 - r * math.sqrt(p1x * p1x + p1y * p1y)
+    # m'(0), the lowest point's normal speed (on a flat face the fastest point's): a resting
+    # speed below zero counts as zero, in both forms
+    lift = -min(z1 - r * x1 if s > 0.0 else tri1, 0.0)
+    # the triangle-inequality form (any tilt)
+    c1 = tri1 + lift
+    a2 = z2 - r * math.sqrt(p2x * p2x + p2y * p2y)
+    c3 = z3 - r * math.sqrt(p3x * p3x + p3y * p3y)
+    t = t_hint
+    for _ in range(40):
+        if _window_ok(c1, a2, c3, w24, t):
+            best = t
+            break
+        t *= 0.5
+    if s > 0.0:
+        # the form along n_h, exact to third order (c1 = m', m2 = m''/2, c3 = m'''/6):
+        # Y^2/(2X) <= Y^2 (1 - xi + 2 xi^2)/(2S), X = S (1 + xi), |xi| <= 1/2
+        x2, x3 = p2x * ex + p2y * ey, p3x * ex + p3y * ey
+        y1, y2, y3 = p1y * ex - p1x * ey, p2y * ex - p2x * ey, p3y * ex - p3x * ey
+        c1 = z1 - r * x1 + lift
+        m2 = z2 - r * x2 - 0.5 * r * y1 * y1 / s
+        if -0.5 * eps2 <= m2 < 0.0:
+            m2 = 0.0
+        c3 = z3 - r * x3 - 0.5 * r * (2.0 * y1 * y2 - y1 * y1 * x1 / s) / s
+        t = t_hint
+        for _ in range(40):
+            if t <= best:
                 break
-        if first_bad == 0:
-            return t_safe + span
-        if first_bad > 1:
-            return t_safe + span * (first_bad - 1) / 16.0
-        span /= 16.0
-    return t_safe
+            chi = abs(x2) + abs(x3) * t                 # |xi| <= t xi1 on [0, t]
+            xi1 = (abs(x1) + chi * t) / s
+            if xi1 * t <= 0.5:
+                eta = abs(y2) + abs(y3) * t
+                al = 2.0 * abs(y1 * y3) + eta * eta
+                be = chi / s + 2.0 * xi1 * xi1
+                g = (y1 * y1 * be + 2.0 * abs(y1 * y2 * x1) / s + al
+                     + t * (2.0 * abs(y1 * y2) * be + al * abs(x1) / s) + t * t * al * be)
+                if _window_ok(c1, m2, c3, w24 + 0.5 * r * g / s, t):
+                    best = t
+                    break
+            t *= 0.5
+    return best

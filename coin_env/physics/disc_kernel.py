@@ -11,8 +11,9 @@ import numpy as np
 from numba import literally, njit, prange
 
 from .codes import BUDGET, FIXED, FLIGHT, IMPACT, LAUNCH, SLIDE_START, SLIDING, TRUNCATED
-from .disc_flight import (advance_3d, checked_window, circle_root, cross_z, curvature_3d, disc_energy,
-                          disc_frame, drop_to_unit_height_3d, renormalise, spin_rates)
+from .disc_flight import (advance_3d, circle_root, cross_z, curvature_3d, disc_energy,
+                          disc_frame, drop_to_unit_height_3d, lift_window_3d, renormalise,
+                          spin_rates)
 from .disc_friction import disc_friction_impulse
 from .disc_impact import (body_derivatives, disc_impulse, fixed_3d, lowest_derivatives,
                           outcome_3d)
@@ -60,8 +61,9 @@ def _flight_3d(state, counters, params, friction=0):
     in contact if that point approaches (u < -u_rest) or rests (|u| <= u_rest, u_rest =
     slide_tol sqrt(2 (E - v_h^2/2))) while the floor must push on it (its free acceleration
     m'' < 0, or m'' ~ 0 and m''' <= 0: ``flight.corner_lifts``). An approaching point gets an
-    impact, a resting one starts sliding; a resting point that lifts is bounded by the 2D
-    ``lift_window``. Degenerate contacts (the 3D cusps; docs/disc3d.md):
+    impact, a resting one starts sliding; a resting point that lifts gets a window: the 2D
+    ``lift_window`` in the plane, ``disc_flight.lift_window_3d`` (proven for the whole
+    circle) off it. Degenerate contacts (the 3D cusps; docs/disc3d.md):
     a face flat (the whole rim circle within contact_tol of the floor, as both 2D corners of
     a face are at the flat cusp): the point of that circle that approaches fastest
     strikes alone, the face centre if all approach alike; the axis horizontal
@@ -81,13 +83,8 @@ def _flight_3d(state, counters, params, friction=0):
     vx, vy = state[D_VX], state[D_VY]
     e_scale = disc_energy(state, i1, i3) - 0.5 * (vx * vx + vy * vy)
     live = False
-    level = 0.0                                         # checked_window's floor
     if friction:
         live = counters[C_SLIDES] == 0 and params[Q_MU] > 0.0
-        if params[Q_MU] > 0.0:
-            # a point that starts a round-off below the floor and rises must not stall the
-            # checked window; seen only in the states friction leads to (docs/disc3d.md)
-            level = -tol
         if live:
             e_scale = disc_energy(state, i1, i3)        # v_h is not conserved: the total
     vrest = params[Q_SLIDE_TOL] * math.sqrt(2.0 * max(e_scale, 0.0))
@@ -140,9 +137,9 @@ def _flight_3d(state, counters, params, friction=0):
                 lifting = corner_lifts(d2, jerk, eps2)
                 if live and lifting and q != 0.0 and u < 0.0:
                     # the sequential friction impulse can leave a lifting point approaching
-                    # slowly (|u| <= u_rest); off the plane the checked window cannot step
-                    # through that: it takes the resting point's plastic entry (a slide that
-                    # lifts off at once). In the plane the 2D window is kept, as in 2D.
+                    # slowly (|u| <= u_rest); off the plane it takes the resting point's
+                    # plastic entry (a slide that lifts off at once) rather than the window,
+                    # which counts that speed as zero. In the plane the 2D window is kept.
                     lifting = False
                 if a <= tol and (u < -vrest or (u <= vrest and not lifting)):
                     hits += 1
@@ -155,14 +152,18 @@ def _flight_3d(state, counters, params, friction=0):
                     continue
                 t = circle_root(a0, b0, c, r, s, p, q)
                 if lifting and u >= -vrest:
-                    # the window extends the lifting point's bound only; the opposite rim point
-                    # (the other 2D corner of this circle, across the flat cusp) keeps its own
-                    t_up = next_root(a0 + r * s, b0 + r * p, c)
-                    t_low = max(next_root(max(a, 0.0), u, c), lift_window(u, d2, jerk, w4))
-                    t_win = min(t_low, t_up)
+                    if q != 0.0:
+                        # off the plane: the window proven for the whole circle (docs/disc3d.md)
+                        t_win = lift_window_3d(state, sg, h, r, i1, eps2,
+                                               4.0 * lift_window(u, d2, jerk, w4))
+                    else:
+                        # the 2D rule: the window extends the lifting point's bound only; the
+                        # opposite rim point (the other 2D corner of this circle, across the
+                        # flat cusp) keeps its own
+                        t_up = next_root(a0 + r * s, b0 + r * p, c)
+                        t_low = max(next_root(max(a, 0.0), u, c), lift_window(u, d2, jerk, w4))
+                        t_win = min(t_low, t_up)
                     if t_win > t:
-                        if q != 0.0:                    # off the plane: check it (docs/disc3d.md)
-                            t_win = checked_window(state, t, t_win, sg, h, r, i1, level)
                         t = t_win
             else:
                 t = circle_root(a0, b0, c, r, s, p, q)  # Case 2, eq. (7) in 3D
