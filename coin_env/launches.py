@@ -241,6 +241,23 @@ class Dist:
             return rng.vonmises(self.mu, self.kappa, n)
         return _truncnormal(self.mean, self.sd, self.lo, self.hi, rng.uniform(0.0, 1.0, n))
 
+    def quantile(self, u):
+        """The law's inverse CDF at uniforms ``u`` in (0, 1) (an array); a fixed value
+        returns the scalar. For callers that derive a launch from given uniforms (the 3D
+        importance sampler's hashed launches), not from a generator."""
+        if self.kind == "fixed":
+            return self.value
+        u = np.asarray(u, dtype=np.float64)
+        if self.kind == "uniform":
+            return self.lo + u * (self.hi - self.lo)
+        if self.kind == "normal":
+            from scipy.special import ndtri
+            return self.mean + self.sd * ndtri(u)
+        if self.kind == "vonmises":
+            from scipy.stats import vonmises
+            return vonmises.ppf(u, self.kappa, loc=self.mu)
+        return _truncnormal(self.mean, self.sd, self.lo, self.hi, u)
+
 
 def _std_bounds(mean, sd, lo, hi):
     return (lo - mean) / sd, (hi - mean) / sd

@@ -184,16 +184,19 @@ def importance_range(scene) -> tuple[float, float, bool]:
 def _hashed_launches(scene, x):
     """(z, v, n, omega) of a non-planar 3D scene's launches with axis variable x
     (``importance_range``), the other random numbers from ``hash_uniforms(x)``: the
-    launches of ``scene3d.draw_launches`` with those numbers in place of its generator's."""
+    launches of ``scene3d.draw_launches`` with those numbers in place of its generator's
+    (columns 0-3 the azimuth or tilt and the spread, 4-6 the Z_d, V_d, omega_d laws by their
+    inverse CDFs, ``Dist.quantile``)."""
     from scipy.special import ndtri
 
     from . import scene3d
-    spec, la = scene.disc, scene.launch
-    u = hash_uniforms(x, 4)
+    spec = scene.disc
+    u = hash_uniforms(x, 7)
     axis = (x, 2.0 * math.pi * u[:, 0]) if spec.orientation == "sphere" else (x,)
     psi = spec.tilt * ndtri(u[:, 0]) if spec.orientation == "tilt" and spec.tilt > 0.0 else None
     spread = spec.omega_sd * ndtri(u[:, 1:4]) if spec.omega_sd > 0.0 else None
-    laws = (scene.z_drop, la.v_drop, la.omega_drop)
+    dists = scene.launch_dists()
+    laws = tuple(dists[k].quantile(u[:, 4 + j]) for j, k in enumerate(("z_drop", "v_drop", "omega_drop")))
     return scene3d._assemble(spec, x.shape[0], axis, laws, psi, spread)
 
 
@@ -219,8 +222,11 @@ class SceneIndicator:
         theta = np.ascontiguousarray(theta, dtype=np.float64)
         counts: dict = {}
         out = np.empty(theta.shape[0], dtype=bool)
+        hashed = self.scene.disc is not None and not self.scene.disc.planar
         for start in range(0, theta.shape[0], BATCH):
-            out[start:start + BATCH] = _edges(self.scene, _fixed_launch(self.scene, theta[start:start + BATCH]),
+            x = theta[start:start + BATCH]
+            # a non-planar 3D scene derives the rest of each launch from x (``_edges``)
+            out[start:start + BATCH] = _edges(self.scene, {"theta": x} if hashed else _fixed_launch(self.scene, x),
                                               counts)
         return out, counts
 
@@ -374,11 +380,10 @@ def _importance(scene, counter, *, seed, rel_precision, confidence, max_tosses, 
                    or scene.launch.omega_drop != 0.0):
         raise ValueError("method 'importance' folds theta_d onto [0, pi/2] by the mirror symmetry; "
                          "it needs theta_d uniform on [0, pi), fixed z_drop and v_drop, and omega_drop = 0")
-    if not folded and (not scene.fixed_launch or (scene.disc.orientation != "sphere"
-                                                  and scene.launch.theta != _PAPER_THETA)):
-        raise ValueError("method 'importance' on a 3D scene draws only the axis (theta_d uniform on "
-                         "[0, pi), or n_z for orientation 'sphere'); it needs fixed z_drop, v_drop "
-                         "and omega_drop")
+    if not folded and scene.disc.orientation != "sphere" and scene.launch.theta != _PAPER_THETA:
+        raise ValueError("method 'importance' on a 3D scene draws the axis variable theta_d uniform "
+                         "on [0, pi) (or n_z for orientation 'sphere'); it needs the paper's uniform "
+                         "theta_d")
     simulate = SceneIndicator(scene, counter)
     cpu0 = time.process_time()
     proposal = importance.cross_entropy_fit(simulate, lo=lo, hi=hi, bins=bins, pilot=pilot,

@@ -68,8 +68,46 @@ def test_importance_agrees_with_plain_sampling_on_non_planar_scenes(scene):
     assert imp.ci[0] < imp.p_edge < imp.ci[1]
 
 
-def test_importance_on_a_3d_scene_with_a_launch_law_is_refused():
+def _law_scene():
+    # axis uniform on the sphere, Z_d uniform on [3, 6], V_d normal, omega_d truncated normal
+    return Scene.from_dict({"body": {"beta": 0.23}, "floor": {"gamma": 0.4},
+                            "launch": {"z_drop": {"dist": "uniform", "lo": 3.0, "hi": 6.0},
+                                       "v_drop": {"dist": "normal", "mean": 0.0, "sd": 0.3},
+                                       "omega_drop": {"dist": "truncnormal", "mean": 0.0, "sd": 0.5,
+                                                      "lo": -1.0, "hi": 1.0}},
+                            "disc": {"orientation": "sphere", "omega_sd": 0.05}})
+
+
+def test_hashed_launches_draw_the_launch_laws():
+    s = _law_scene()
+    x = np.random.default_rng(2).uniform(-1.0, 1.0, N)
+    z, v, n, omega = _hashed_launches(s, x)
+    grid = (np.arange(1, N + 1) - 0.5) / N
+    # Kolmogorov-Smirnov against U[3, 6] (1.95 / sqrt(n): the 0.1 % point)
+    assert np.abs(np.sort((z - 3.0) / 3.0) - grid).max() < 1.95 / math.sqrt(N)
+    # V_d ~ N(0, 0.3^2): mean and variance within 4 SE
+    assert abs(v[:, 2].mean()) < 4.0 * 0.3 / math.sqrt(N)
+    assert abs(v[:, 2].var() / 0.09 - 1.0) < 4.0 * math.sqrt(2.0 / N)
+    assert np.all(np.abs(omega[:, 1]) < 1.0 + 0.05 * 6)
+    # the laws' numbers are not the axis': Z_d is uncorrelated with x (4 SE)
+    assert abs(np.corrcoef(x, z)[0, 1]) < 4.0 / math.sqrt(N)
+    # a scene without laws keeps its launches (the first four hash columns are unchanged)
+    fixed = Scene.load("nut-GH-15cm-3d")
+    zf, vf, nf, of = _hashed_launches(fixed, x)
+    assert np.all(zf == fixed.z_drop) and np.all(vf == 0.0)
+
+
+def test_importance_agrees_with_plain_sampling_on_a_scene_with_launch_laws():
+    scene = _law_scene()
+    imp, counter = estimate(scene, "importance", seed=0, rel_precision=0.15, pilot=1 << 12)
+    plain, _ = estimate(scene, "plain", seed=1, tosses=40000)
+    assert counter.tosses > 0 and imp.tosses > 0
+    hw = 0.5 * (imp.ci[1] - imp.ci[0]) + 0.5 * (plain.ci[1] - plain.ci[0])
+    assert abs(imp.p_edge - plain.p_edge) < hw
+
+
+def test_importance_on_a_tilted_3d_scene_needs_uniform_theta():
     s = Scene.from_dict({"body": {"beta": 0.23}, "floor": {"gamma": 0.4},
-                         "launch": {"z_drop": {"dist": "uniform", "lo": 4.0, "hi": 6.0}}, "disc": {"orientation": "tilt", "tilt": 0.1}})
-    with pytest.raises(ValueError, match="importance"):
+                         "launch": {"z_drop": 4.0, "theta": 0.3}, "disc": {"orientation": "tilt", "tilt": 0.1}})
+    with pytest.raises(ValueError, match="uniform theta_d"):
         estimate(s, "importance", seed=0)
