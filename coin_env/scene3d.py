@@ -103,13 +103,12 @@ def check_scene(scene) -> None:
     """Raise ``ValueError`` for scene fields the 3D disc does not model (yet)."""
     if scene.disc is None:
         return
-    from .scenes import PowerLaw
-    if isinstance(scene.floor.gamma, PowerLaw):
-        raise ValueError("floor.gamma: the 3D disc takes a constant gamma (the power law is 2D only)")
-    if scene.rules.stop != "energy":
-        raise ValueError("rules.stop: the 3D disc has the energy stop rule only (docs/disc3d.md)")
+    if scene.rules.stop not in ("energy", "first-impact"):
+        raise ValueError("rules.stop: the 3D disc has the energy and first-impact stop rules "
+                         "('rest' is 2D only: a frictionless spinning disc need never come to rest)")
     if scene.rules.cusp != "paper":
-        raise ValueError("rules.cusp: the 3D disc has the paper's cusp rule only")
+        raise ValueError("rules.cusp: the 3D disc has its own degenerate-contact rule, the paper's "
+                         "generalised (docs/disc3d.md); 'simultaneous' and 'plastic' are 2D only")
     z = scene.launch_dists()["z_drop"]          # a value or a law (checked above for the plane)
     if scene.disc.orientation != "plane" and not z.support()[0] > 1.0:
         got = repr(z.value) if z.is_fixed else f"{z.describe()}, lowest value {z.support()[0]:g}"
@@ -119,7 +118,16 @@ def check_scene(scene) -> None:
 def disc_of(scene):
     """The physics ``Disc`` of a 3D scene."""
     from .physics.disc_params import Disc
+    from .scenes import PowerLaw
+    g = scene.floor.gamma
+    if isinstance(g, PowerLaw):
+        return Disc(scene.body.tip_angle, g.gamma0, scene.disc.i1, scene.disc.i3, g.v_ref, g.exponent)
     return Disc(scene.body.tip_angle, scene.floor.gamma0, scene.disc.i1, scene.disc.i3)
+
+
+def stop_of(scene) -> int:
+    """The 3D kernel's stop flag of a scene: 0 the energy rule, 1 Keller's first impact."""
+    return 1 if scene.rules.stop == "first-impact" else 0
 
 
 def draw_launches(scene, m: int, rng: np.random.Generator, dists: dict | None = None):
@@ -198,7 +206,8 @@ def _assemble(spec, m, axis, laws, psi, spread):
 def run_launches(scene, z, v, n, omega):
     """``run_batch_3d`` of a 3D scene on given launch arrays."""
     from .physics.disc_simulate import run_batch_3d
-    return run_batch_3d(disc_of(scene), z, v, n, omega, scene.numerics(), check=False, mu=scene.floor.mu)
+    return run_batch_3d(disc_of(scene), z, v, n, omega, scene.numerics(), check=False, mu=scene.floor.mu,
+                        stop=stop_of(scene))
 
 
 def simulate(scene, m: int, rng: np.random.Generator):
@@ -235,7 +244,7 @@ def trajectory(scene, theta_drop: float | None = None):
     else:
         z, v, n, om = draw_launches(scene, 1, np.random.default_rng(0))
         launch = Launch3D(float(z[0]), tuple(n[0]), tuple(v[0]), tuple(om[0]))
-    return trajectory_3d(disc_of(scene), launch, scene.numerics(), mu=scene.floor.mu)
+    return trajectory_3d(disc_of(scene), launch, scene.numerics(), mu=scene.floor.mu, stop=stop_of(scene))
 
 
 _MT = "Murray & Teare, Phys. Rev. E 48, 2547 (1993)"
@@ -274,6 +283,12 @@ PRESETS_3D = {
                                               "the MuJoCo comparison of issue 13",
         "body": {"beta": 0.23}, "floor": {"gamma": 0.4}, "launch": {"z_drop": 22.0},
         "disc": {"orientation": "sphere"}},
+    "keller-3d": {
+        "name": "keller-3d", "citation": "J. B. Keller, Am. Math. Mon. 93, 191 (1986) (ref. 3) in 3D: classify "
+                                         "at the first impact; axis uniform on the sphere, no spin, so the "
+                                         "disc lands at its launch tilt and P_e = sin(beta) exactly",
+        "body": {"beta": 0.1}, "floor": {"gamma": 0.4}, "launch": {"z_drop": 10.0},
+        "disc": {"orientation": "sphere"}, "rules": {"stop": "first-impact"}},
     # Coulomb friction at impacts (disc_friction.py), mu = 0.3 of the 2D friction presets
     # (vulovic-prange, the docs/scenes.md friction table); the slides stay frictionless
     "nickel-3d-mu": {

@@ -89,12 +89,12 @@ class CoinToss3DEnv(gym.Env):
             raise ValueError(f"target must be one of {', '.join(_TARGETS)}, got {target!r}")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        from ..scene3d import disc_of
+        from ..scene3d import disc_of, stop_of
         self.disc = disc_of(self.scene)
         self.render_mode = render_mode
         self._target = _TARGETS[target]
         mu = self.scene.floor.mu          # Coulomb friction at impacts (disc_friction.py), or none
-        self._params = pack_3d(self.disc, self.scene.numerics(), mu=mu)
+        self._params = pack_3d(self.disc, self.scene.numerics(), mu=mu, stop=stop_of(self.scene))
         self._friction = 1 if mu > 0.0 else 0
         self._next_event = None           # the friction specialisation's entry point, on first use
         self._max_events = self.scene.rules.max_events

@@ -17,8 +17,8 @@ from numba import njit
 
 from .codes import EDGE, HEADS, TAILS
 from .disc_flight import disc_energy
-from .disc_params import (D_LX, D_LY, D_LZ, D_NX, D_NY, D_NZ, D_TRAPPED, D_VX, D_VY, D_VZ, Q_H,
-                          Q_I1, Q_I3, Q_R)
+from .disc_params import (D_LX, D_LY, D_LZ, D_NX, D_NY, D_NZ, D_TRAPPED, D_VX, D_VY, D_VZ, Q_EXPONENT,
+                          Q_GAMMA, Q_H, Q_I1, Q_I3, Q_R, Q_V_REF)
 
 
 @njit(cache=True, inline="always")
@@ -75,6 +75,15 @@ def fixed_3d(state, params, friction=0):
     if friction:
         return disc_energy(state, params[Q_I1], params[Q_I3]) < 1.0
     return disc_energy(state, params[Q_I1], params[Q_I3]) - locked_energy(state, params) < 1.0
+
+
+@njit(cache=True, inline="always")
+def restitution_3d(u, params):
+    """gamma for a point striking with normal speed u < 0: the constant gamma, or with
+    exponent > 0 the 2D power law min(1, gamma0 (|u|/v_ref)^-exponent) (``impact.restitution``)."""
+    if params[Q_EXPONENT] != 0.0:
+        return min(1.0, params[Q_GAMMA] * (abs(u) / params[Q_V_REF]) ** (-params[Q_EXPONENT]))
+    return params[Q_GAMMA]
 
 
 @njit(cache=True, inline="always")

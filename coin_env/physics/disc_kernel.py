@@ -16,11 +16,11 @@ from .disc_flight import (advance_3d, circle_root, cross_z, curvature_3d, disc_e
                           spin_rates)
 from .disc_friction import disc_friction_impulse
 from .disc_impact import (body_derivatives, disc_impulse, fixed_3d, lowest_derivatives,
-                          outcome_3d)
+                          outcome_3d, restitution_3d)
 from .disc_params import (C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, D_CONTACT, D_LX, D_LY, D_LZ,
                           D_MODE, D_NX, D_NY, D_NZ, D_T, D_TRAPPED, D_TURN_A, D_VX, D_VY, D_VZ, D_X, D_Y, D_Z,
-                          N_DCOUNTERS, N_DSTATE, Q_BETA, Q_CONTACT_TOL, Q_GAMMA, Q_H, Q_I1, Q_I3,
-                          Q_MAX_ITER, Q_MU, Q_R, Q_SLIDE_TOL)
+                          N_DCOUNTERS, N_DSTATE, Q_BETA, Q_CONTACT_TOL, Q_H, Q_I1, Q_I3,
+                          Q_MAX_ITER, Q_MU, Q_R, Q_SLIDE_TOL, Q_STOP)
 from .disc_slide import slide_3d
 from .flight import corner_lifts, lift_window, next_root
 
@@ -176,7 +176,7 @@ def _flight_3d(state, counters, params, friction=0):
                 hit = 2
             state[D_CONTACT] = hit
             if hit_u < -vrest:
-                pn = disc_impulse(state, hrx, hry, hit_u, params[Q_GAMMA], i1, i3)
+                pn = disc_impulse(state, hrx, hry, hit_u, restitution_3d(hit_u, params), i1, i3)
                 if live:
                     disc_friction_impulse(state, hrx, hry, hrz, pn, params[Q_MU], i1, i3)
                 state[D_TURN_A] = -1.0                  # energy lost: no periodic tilt yet
@@ -193,7 +193,11 @@ def _flight_3d(state, counters, params, friction=0):
 @njit(cache=True, inline="always")
 def _fixed(state, counters, params, friction):
     """The stop rule of ``disc_impact.fixed_3d``: the plain E < 1 while friction is live (mu > 0
-    and no slide yet), else E - locked < 1 (from the first slide on the floor is frictionless)."""
+    and no slide yet), else E - locked < 1 (from the first slide on the floor is frictionless).
+    Keller's rule (params[Q_STOP] = 1, ref. 3): fixed after the first event (the first
+    contact), the outcome then read from the tilt, as in 2D."""
+    if params[Q_STOP] != 0.0:
+        return counters[C_EVENTS] > 0
     if friction:
         if counters[C_SLIDES] == 0 and params[Q_MU] > 0.0:
             return fixed_3d(state, params, 1)

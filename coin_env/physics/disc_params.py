@@ -34,7 +34,10 @@ Q_SLIDE_TOL = 7
 Q_MAX_ITER = 8
 Q_WITH_TIME = 9    # 1: integrate the slide's time and azimuth (traces); 0: outcomes only
 Q_MU = 10          # Coulomb friction at impacts (friction flag of the 3D kernel)
-N_QPARAMS = 11
+Q_STOP = 11        # 0: the energy stop rule; 1: Keller's first impact (params.STOP_FIRST_IMPACT)
+Q_V_REF = 12       # gamma(v) = min(1, gamma (|u|/v_ref)^-exponent) (the 2D power law) ...
+Q_EXPONENT = 13    # ... with exponent 0 the constant gamma, bit for bit
+N_QPARAMS = 14
 
 # --- state vector (float64) ----------------------------------------------------------
 D_T, D_X, D_Y, D_Z, D_VX, D_VY, D_VZ, D_NX, D_NY, D_NZ, D_LX, D_LY, D_LZ = range(13)
@@ -66,13 +69,17 @@ class Disc:
     """The disc: tip-over angle ``beta`` (eq. 1), restitution ``gamma`` and inertia ``i1``, ``i3``.
 
     ``i1`` (about a diameter) and ``i3`` (about the axis) default to a uniform solid
-    cylinder. The planar case of the 2D model has k^2 = i1.
+    cylinder. The planar case of the 2D model has k^2 = i1. ``exponent`` > 0 makes gamma
+    the 2D power law's gamma0: gamma(v) = min(1, gamma0 (|u|/v_ref)^-exponent), u the
+    striking point's normal speed.
     """
 
     beta: float
     gamma: float
     i1: float | None = None
     i3: float | None = None
+    v_ref: float = 1.0
+    exponent: float = 0.0
 
     def __post_init__(self):
         coin = Coin(self.beta, self.gamma)               # validates beta and gamma as in 2D
@@ -87,6 +94,14 @@ class Disc:
         object.__setattr__(self, "gamma", gamma)
         object.__setattr__(self, "i1", i1)
         object.__setattr__(self, "i3", i3)
+        v_ref = _finite("v_ref", self.v_ref, "> 0")
+        exponent = _finite("exponent", self.exponent, ">= 0")
+        if not v_ref > 0.0:
+            raise ValueError(f"v_ref must be > 0, got {self.v_ref!r}")
+        if not exponent >= 0.0:
+            raise ValueError(f"exponent must be >= 0, got {self.exponent!r}")
+        object.__setattr__(self, "v_ref", v_ref)
+        object.__setattr__(self, "exponent", exponent)
 
     @property
     def radius(self) -> float:
@@ -138,8 +153,11 @@ class Launch3D:
         return self
 
 
-def pack_3d(disc: Disc, numerics, with_time: bool = True, mu: float = 0.0) -> np.ndarray:
-    """Packed float64 parameter vector for the 3D kernel (``numerics``: a ``params.Numerics``)."""
+def pack_3d(disc: Disc, numerics, with_time: bool = True, mu: float = 0.0, stop: int = 0) -> np.ndarray:
+    """Packed float64 parameter vector for the 3D kernel (``numerics``: a ``params.Numerics``;
+    ``stop``: 0 the energy rule, 1 = ``params.STOP_FIRST_IMPACT``)."""
+    if stop not in (0, 1):
+        raise ValueError(f"stop must be 0 (energy) or 1 (first impact) for the 3D disc, got {stop!r}")
     p = np.empty(N_QPARAMS)
     p[Q_BETA] = disc.beta
     p[Q_H] = math.sin(disc.beta)
@@ -152,6 +170,9 @@ def pack_3d(disc: Disc, numerics, with_time: bool = True, mu: float = 0.0) -> np
     p[Q_MAX_ITER] = numerics.max_iter
     p[Q_WITH_TIME] = 1.0 if with_time else 0.0
     p[Q_MU] = mu
+    p[Q_STOP] = float(stop)
+    p[Q_V_REF] = disc.v_ref
+    p[Q_EXPONENT] = disc.exponent
     return p
 
 

@@ -75,17 +75,19 @@ def _friction_flag(mu, friction):
 
 
 def run_batch_3d(disc: Disc, z, v, n, omega, numerics: Numerics = Numerics(),
-                 check: bool = True, mu: float = 0.0, friction: int | None = None) -> BatchResult3D:
+                 check: bool = True, mu: float = 0.0, friction: int | None = None,
+                 stop: int = 0) -> BatchResult3D:
     """Toss once per row of ``n`` ((m, 3) axes); ``z`` scalar or (m,), ``v``/``omega`` (3,) or (m, 3).
 
     ``mu`` > 0: Coulomb friction at impacts (``disc_friction``), the kernel's friction flag 1;
     ``friction`` forces the flag (1 with mu = 0 runs the friction kernel on a frictionless floor).
+    ``stop`` = 1 (``params.STOP_FIRST_IMPACT``): Keller's rule, the outcome at the first contact.
     """
     mu, flag = _friction_flag(mu, friction)
     zz, vv, nn, ww = launch_arrays(disc, z, v, n, omega, check)
     # friction couples the axis's azimuth to v_h, but it acts only before the first slide, and
     # only slides skip the azimuth (the symmetry about the vertical) when with_time is off
-    params = pack_3d(disc, numerics, with_time=False, mu=mu)
+    params = pack_3d(disc, numerics, with_time=False, mu=mu, stop=stop)
     if flag:
         args = (zz, vv, nn, ww, params, numerics.max_events)
         out, counts, final = _fx_entry(dk.toss_batch_3d_fx, args, (1,))(*args, 1)
@@ -158,14 +160,14 @@ def new_state_3d(disc: Disc, launch: Launch3D):
 
 
 def trajectory_3d(disc: Disc, launch: Launch3D, numerics: Numerics = Numerics(), mu: float = 0.0,
-                  friction: int | None = None) -> Trajectory3D:
+                  friction: int | None = None, stop: int = 0) -> Trajectory3D:
     """Run one toss through ``disc_kernel.toss_3d`` with a full trace (slide times and azimuths
-    integrated). ``mu``, ``friction`` as in ``run_batch_3d``."""
+    integrated). ``mu``, ``friction``, ``stop`` as in ``run_batch_3d``."""
     mu, flag = _friction_flag(mu, friction)
     launch.check(disc)
     state, counters = new_state_3d(disc, launch)
     log = np.empty((numerics.max_events + 2, dk.N_GLOG))
-    params = pack_3d(disc, numerics, mu=mu)
+    params = pack_3d(disc, numerics, mu=mu, stop=stop)
     if flag:
         args = (state, counters, params, numerics.max_events, log)
         code, rows = _fx_entry(dk.toss_3d_fx, args, (1,))(*args, 1)
