@@ -355,7 +355,7 @@ def estimate(scene, method: str = "plain", *, seed: int, tosses: int | None = No
         est = sequential.confidence_sequence(scene_sampler(scene, counter), seed=seed,
                                         rel_precision=rel_precision, confidence=confidence,
                                         max_tosses=max_tosses, batch_size=batch_size, progress=progress,
-                                        cs=cs, **kw)
+                                        cs=cs, undecided=lambda: counter.truncated, **kw)
     elif method == "inverse":
         r = sequential.edges_for_precision(rel_precision, confidence)
         est = sequential.inverse_binomial(scene_sampler(scene, counter), seed=seed, edges=r,

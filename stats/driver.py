@@ -101,20 +101,37 @@ class PrecisionRule(CountRule):
         Target ``(hi - lo) / (2 s/t)``; needs at least one hit.
     method : str
         The estimate's method name.
+    undecided : (callable, callable), optional
+        ``(count, bounds)``: ``count()`` the draws so far whose outcome is unknown (fed to
+        the rule as misses) and ``bounds(s, u, t) -> (lo, hi)`` the interval with those u
+        draws counted both ways. When u > 0 the stop needs that interval's precision
+        ("precision"), or stops with "undecided" once ``interval`` alone has it and the
+        undecided fraction alone, u / (2 s), exceeds the target: more draws narrow only
+        the sampling part of the interval, never the undecided part.
     """
 
     def __init__(self, interval: Callable[[int, int], tuple[float, float]], rel_precision: float,
-                 method: str):
+                 method: str, undecided: tuple[Callable, Callable] | None = None):
         super().__init__()
         self.interval = interval
         self.rel_precision = rel_precision
         self.method = method
+        self.undecided = undecided
 
     def step(self, s: int, t: int) -> str | None:
         self.ci = self.interval(s, t)
         self.p_hat = s / t
-        if s > 0 and (self.ci[1] - self.ci[0]) / (2 * self.p_hat) <= self.rel_precision:
+        if s == 0:
+            return None
+        precise = (self.ci[1] - self.ci[0]) / (2 * self.p_hat) <= self.rel_precision
+        u = self.undecided[0]() if self.undecided is not None else 0
+        if u == 0:
+            return "precision" if precise else None
+        lo, hi = self.undecided[1](s, u, t)
+        if (hi - lo) / (2 * self.p_hat) <= self.rel_precision:
             return "precision"
+        if precise and u / (2 * s) > self.rel_precision:
+            return "undecided"
         return None
 
 

@@ -201,6 +201,7 @@ def confidence_sequence(
     progress: Progress | None = None,
     executor: Any = None,
     checkpoint: Any = None,
+    undecided: Callable[[], int] | None = None,
 ) -> Estimate:
     """Sample until an anytime-valid confidence sequence is relatively narrow.
 
@@ -221,6 +222,12 @@ def confidence_sequence(
         Budget of draws.
     cs : str
         One of :data:`stats.cs.CS_NAMES`; default ``"linear"``.
+    undecided : callable, optional
+        ``undecided()``: how many draws so far have no outcome (the sampler returned them
+        as misses). While there are some, the stop needs the interval that counts them
+        both ways — [lower end as misses, upper end as hits] of the CS at level
+        1 - alpha/2 — to reach the precision, or stops ``"undecided"`` when the undecided
+        fraction alone exceeds it (``driver.PrecisionRule``).
     prior : (float, float)
         Beta prior (a, b) of the ``"beta"`` mixture (and of ``"linear"``'s
         broad part); default :data:`DEFAULT_PRIOR` = (0.1, 1).
@@ -230,7 +237,7 @@ def confidence_sequence(
     -------
     Estimate
         method ``"sequential"``, p_edge = S/t, ci = the CS at the stop,
-        stopped ``"precision"`` or ``"max_tosses"``; ``extra["cs"]`` names it.
+        stopped ``"precision"``, ``"undecided"`` or ``"max_tosses"``; ``extra["cs"]`` names it.
 
     Raises
     ------
@@ -242,7 +249,14 @@ def confidence_sequence(
     seq = make_cs(cs, confidence, rel_precision, prior)
     extra = {"cs": seq.name, **seq.params, "rel_precision": rel_precision, "batch_size": batch_size,
              **seed_extra(seed)}
-    return run(sampler, PrecisionRule(seq.interval, rel_precision, "sequential"), seed=seed,
+    both = None
+    if undecided is not None:
+        half = make_cs(cs, 1 - (1 - confidence) / 2, rel_precision, prior)
+
+        def bounds(s, u, t):
+            return half.interval(s, t)[0], half.interval(min(s + u, t), t)[1]
+        both = (undecided, bounds)
+    return run(sampler, PrecisionRule(seq.interval, rel_precision, "sequential", both), seed=seed,
                confidence=confidence, max_tosses=max_tosses, batch_size=batch_size, progress=progress,
                executor=executor, checkpoint=checkpoint, extra=extra)
 

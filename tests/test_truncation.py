@@ -8,6 +8,7 @@ Z_d 1e4 needs far more than 3 events).
 
 import json
 
+import numpy as np
 import pytest
 
 from coin_env.cli import main
@@ -54,3 +55,53 @@ def test_cli_prints_no_pe_when_most_tosses_are_truncated(capsys):
     main(["estimate", "--beta", "0.23", "--gamma", "0.4", "--z-drop", "1e4", "--max-events", "3",
           "--tosses", "300", "--seed", "1", "--quiet"])
     assert "most tosses truncated (300 of 300): no P_e" in capsys.readouterr().out
+
+
+def _undecided_sampler(p, q):
+    """Bernoulli(p) edges; a fraction q of the draws is undecided (returned as a miss, counted)."""
+    count = {"u": 0}
+
+    def sampler(n, rng):
+        x = rng.uniform(size=n)
+        count["u"] += int(np.count_nonzero(x >= 1.0 - q))
+        return x < p
+    return sampler, lambda: count["u"]
+
+
+def test_sequential_stop_counts_undecided_draws_both_ways():
+    # a sizeable undecided fraction (u / 2s = 0.2 > 0.1) can never be narrowed by more draws:
+    # the stop says so ("undecided") instead of "precision"
+    from stats.sequential import confidence_sequence
+    sampler, count = _undecided_sampler(0.05, 0.02)
+    plain = confidence_sequence(sampler, seed=1, rel_precision=0.1, batch_size=4096)
+    assert plain.stopped == "precision"
+    sampler, count = _undecided_sampler(0.05, 0.02)
+    est = confidence_sequence(sampler, seed=1, rel_precision=0.1, batch_size=4096, undecided=count)
+    assert est.stopped == "undecided" and est.tosses == plain.tosses
+
+
+def test_sequential_stop_waits_for_the_both_ways_precision_when_it_is_reachable():
+    # a small undecided fraction (u / 2s = 0.01): sampling goes on until the interval with the
+    # undecided draws counted both ways has the precision, and truncation_bounds reports it
+    from stats.sequential import confidence_sequence
+    sampler, count = _undecided_sampler(0.05, 0.001)
+    plain = confidence_sequence(sampler, seed=1, rel_precision=0.1, batch_size=4096)
+    sampler, count = _undecided_sampler(0.05, 0.001)
+    est = confidence_sequence(sampler, seed=1, rel_precision=0.1, batch_size=4096, undecided=count)
+    assert est.stopped == "precision" and est.tosses > plain.tosses
+    c = TossCounter()
+    c.add(est.tosses, est.edges, count())
+    lo, hi = truncation_bounds(est, c).ci
+    assert (hi - lo) / (2 * est.p_edge) <= 0.1
+
+
+def test_estimate_stops_undecided_on_a_scene_with_many_truncated_tosses():
+    # issue 11's follow-up: this scene used to stop "precision" with the truncation-bounded
+    # interval [0.0076, 0.0395] (2.9 % of its tosses truncated, P_e 0.8 %)
+    from coin_env.scenes import Scene
+    s = Scene.from_dict({"body": {"beta": 0.23}, "floor": {"gamma": 0.6}, "launch": {"z_drop": 6.0},
+                         "rules": {"max_events": 8}})
+    est, counter = estimate(s, "sequential", seed=0, rel_precision=0.1)
+    assert counter.truncated > 0.02 * counter.tosses
+    assert est.stopped == "undecided"
+    assert est.ci[1] - est.ci[0] >= counter.truncated / counter.tosses   # bounded both ways
