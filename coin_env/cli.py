@@ -77,9 +77,9 @@ _SCENE_DEFAULT = "default: the scene's; required without --scene"
 
 def _add_scene(p, theta=False, default_scene=None):
     """--scene plus the coin and launch flags that override its fields (None = the scene's).
-    Each flag's range is the scene field's (``scenes.check_field``)."""
+    Each flag's range is the scene field's (``scene_args.check_field``)."""
     from .physics import Numerics
-    from .scenes import add_scene_argument
+    from .scene_args import add_scene_argument
     opt = "default: the scene's" if default_scene is None else f"default: the scene's, {default_scene}'s without --scene"
     req = _SCENE_DEFAULT if default_scene is None else opt
     g = p.add_argument_group("scene (flags override the scene's fields)")
@@ -133,7 +133,7 @@ def _scene(args, default: str | None = None):
     """The scene of ``--scene`` (or ``default`` when no coin is given) with the flags applied."""
     import dataclasses
 
-    from .scenes import scene_from_args
+    from .scene_args import scene_from_args
     if args.scene is None and default is not None and args.beta is None and args.gamma is None:
         args.scene = default
     scene = scene_from_args(args)
@@ -305,7 +305,7 @@ def _check_paper_scene(beta, gamma, z_drop):
     """The paper's toss (theta_d uniform) with these values is valid, before any work."""
     import argparse as _ap
 
-    from .scenes import scene_from_args
+    from .scene_args import scene_from_args
     scene_from_args(_ap.Namespace(beta=beta, gamma=gamma, z_drop=z_drop))
 
 

@@ -3,7 +3,7 @@
 Every check here runs before any work: a bad value exits with status 2 and one stderr
 line naming the option (argparse's ``argument --tosses: must be ...``) or the file.
 The bounds come from ``coin_env.limits``; the ranges of scene fields from
-``coin_env.scenes`` (``check_field``), so the CLI and a TOML file agree.
+``coin_env.scene_args`` (``check_field``), so the CLI and a TOML file agree.
 
 Output files (``--out``, ``--trace``) follow one policy, documented in docs/cli.md:
 the path must not be a directory, its folder must exist and be writable; a figure's
@@ -82,9 +82,9 @@ def real(lo: float | None = None, hi: float | None = None, lo_open: bool = False
 
 def scene_value(section: str, name: str, kind=float):
     """argparse type: a value of the scene field ``section.name``, checked by the scene's own
-    validation (``scenes.check_field``), so a flag and a TOML field have one range."""
+    validation (``scene_args.check_field``), so a flag and a TOML field have one range."""
     def parse(text):
-        from .scenes import check_field
+        from .scene_args import check_field
         value = _as_int(text) if kind is int else None
         if kind is not int:
             try:
@@ -109,7 +109,7 @@ def launch_value(name: str, angle: bool = False):
     checked by the scene's own validation. A fixed value is returned as a float."""
     def parse(text):
         from .launches import parse_spec
-        from .scenes import check_field
+        from .scene_args import check_field
         try:
             dist = parse_spec(f"launch.{name}", text, angle=angle)
             check_field("launch", name, dist)

@@ -95,7 +95,8 @@ def test_types_must_match_in_the_python_api_too():
 
 
 def test_check_field_and_scene_dict():
-    from coin_env.scenes import check_field, scene_dict
+    from coin_env.scene_args import check_field
+    from coin_env.scenes import scene_dict
     assert check_field("body", "k", 0.4) == 0.4
     with pytest.raises(ValueError, match=r"body\.k must be in \(0, 1\]"):
         check_field("body", "k", 1.5)

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from coin_env.physics import Outcome, run_batch
-from coin_env.scenes import (PRESETS, Body, Floor, Launch, PowerLaw, Rules, Scene, add_scene_argument,
-                             list_presets, scene_from_args, scene_trajectory, simulate_scene)
+from coin_env.scene_args import add_scene_argument, scene_from_args
+from coin_env.scenes import (PRESETS, Body, Floor, Launch, PowerLaw, Rules, Scene, list_presets,
+                             scene_trajectory, simulate_scene)
 
 
 @pytest.mark.parametrize("name", list(PRESETS))
