@@ -1,6 +1,6 @@
 """``CoinTossVectorEnv``: ``num_envs`` independent ``CoinToss-v0`` tosses, stepped in one call.
 
-It shares ``coin_toss.py``'s configuration, launch and observation helpers, so the
+It shares ``config.py``'s configuration, launch and observation helpers, so the
 single and the vector env cannot drift apart; the batched passive step itself is
 ``physics.vector.step_batch_fx`` (one ``kernel.next_event`` per sub-env). The design
 and the equality argument are in docs/vector-env.md.
@@ -23,7 +23,7 @@ from ..physics.jitcache import first_call
 from ..physics.params import (CUSP_PAPER, LAW_CONSTANT, N_COUNTERS, S_OMEGA, S_THETA, S_V, S_Z,
                               STOP_ENERGY)
 from ..physics.simulate import _fx_entry
-from .coin_toss import (_EVENT_LABELS, _OUTCOME_LABELS, _RENDER_MODES, _TARGET_CODES, _energy,
+from .config import (_EVENT_LABELS, _OUTCOME_LABELS, _RENDER_MODES, _TARGET_CODES, _energy,
                         _episode_launch, _kernel_fn, _make_config, _pre_launch)
 
 _EVENT_ARRAY = np.array(_EVENT_LABELS, dtype=object)                       # by event code

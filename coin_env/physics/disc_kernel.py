@@ -18,7 +18,7 @@ from .disc_friction import disc_friction_impulse
 from .disc_impact import (body_derivatives, disc_impulse, fixed_3d, lowest_derivatives,
                           outcome_3d, restitution_3d)
 from .disc_params import (C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, D_CONTACT, D_LX, D_LY, D_LZ,
-                          D_MODE, D_NX, D_NY, D_NZ, D_T, D_TRAPPED, D_TURN_A, D_VX, D_VY, D_VZ, D_X, D_Y, D_Z,
+                          D_MODE, D_NX, D_NY, D_NZ, D_T, D_TRAPPED, D_TURN_A, D_VX, D_VY, D_VZ, D_Z,
                           N_DCOUNTERS, N_DSTATE, Q_BETA, Q_CONTACT_TOL, Q_H, Q_I1, Q_I3,
                           Q_MAX_ITER, Q_MU, Q_R, Q_SLIDE_TOL, Q_STOP)
 from .disc_slide import slide_3d
