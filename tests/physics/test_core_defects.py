@@ -97,12 +97,12 @@ def test_cli_json_is_strict_json_at_the_edge_of_the_range(capsys):
 
 
 def test_cli_json_emit_refuses_nan():
-    from coin_env import cli
+    from coin_env import commands
 
     class Args:
         json = True
     with pytest.raises(ValueError):
-        cli._emit(Args(), {"x": float("nan")}, "")
+        commands._emit(Args(), {"x": float("nan")}, "")
 
 
 # --- sliding time over the peak ------------------------------------------------------------
