@@ -12,7 +12,6 @@ import argparse
 import json
 import time
 
-import numpy as np
 from scipy.stats import beta as beta_dist
 
 from coin_env.scenes import Scene, simulate_scene

@@ -142,7 +142,6 @@ def body_derivatives(state, wx, wy, wz, os_, rx, ry, rz):
     dx, dy, dz = os_ * n1x, os_ * n1y, os_ * n1z                       # omega_dot
     n2x = dy * nz - dz * ny + wy * n1z - wz * n1y
     n2y = dz * nx - dx * nz + wz * n1x - wx * n1z
-    n2z = dx * ny - dy * nx + wx * n1y - wy * n1x
     ddx, ddy = os_ * n2x, os_ * n2y                                    # omega_ddot (x, y)
     r1x, r1y, r1z = wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx
     r2x = dy * rz - dz * ry + wy * r1z - wz * r1y
