@@ -19,10 +19,9 @@ the 2D slide: theta_dot^2 = 2(E - Z)/(y^2 + k^2) and N (1 + y^2/k^2) = 1 - Z the
 The slide ends at the first of: a cusp (a face flat: the whole lower circle within half
 the contact tolerance of the floor, alpha = asin(contact_tol / 4R) from 0 or pi; alpha = pi/2:
 the axis horizontal), lift-off (N = 0), or a turning point (alpha_dot = 0, possible in 3D
-through the centrifugal term q^2/(2 I1); the slide then reverses). They are located on
-a scan of 64 points of alpha followed by bisection to round-off (docs: a pair of roots
-of K or N closer than one scan step can be missed; in the planar case N has at most
-one root on the way up and K none, so nothing is missed there). Time and the azimuth
+through the centrifugal term q^2/(2 I1); the slide then reverses). The first root of K or
+N along the sweep is found by ``disc_tilt.first_root`` (certified interval enclosures, no
+sampled scan) and refined by bisection to round-off. Time and the azimuth
 turned are quadratures in alpha, computed only for traces (with_time): by the
 symmetry about the vertical the azimuth changes no outcome.
 """
@@ -32,46 +31,17 @@ import math
 import numpy as np
 from numba import njit
 
-from .codes import CUSP, FLIGHT, LIFTOFF, TURN
+from .codes import BUDGET, CUSP, FLIGHT, LIFTOFF, TURN
 from .disc_flight import disc_energy, renormalise
 from .disc_impact import outcome_3d
+from .disc_tilt import bisect_root, first_root, tilt_terms
 from .disc_params import (C_CUSPS, C_LIFTOFFS, C_TURNS, D_AMAX, D_AMIN, D_CONTACT, D_LX, D_LY, D_LZ,
                           D_MODE, D_NX, D_NY, D_NZ, D_T, D_TRAPPED, D_TURN_A, D_VX, D_VY, D_VZ, D_X,
-                          D_Y, D_Z, Q_BETA, Q_CONTACT_TOL, Q_H, Q_I1, Q_I3, Q_R,
+                          D_Y, D_Z, Q_BETA, Q_CONTACT_TOL, Q_H, Q_I1, Q_I3, Q_MAX_ITER, Q_R,
                           Q_WITH_TIME)
 
 HALF_PI = 0.5 * math.pi
-_N_SCAN = 64
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
-
-
-@njit(cache=True, inline="always")
-def _tilt_terms(al, cs, h, r, i1, lz, b, ered):
-    """(K, N, g, g', M, q) at tilt al: K = E_red - V (kinetic energy of the tilt), N the normal force."""
-    ca, sa = math.cos(al), math.sin(al)
-    g = cs * h * ca + r * sa
-    g1 = -cs * h * sa + r * ca
-    # L_z - b cos(alpha), written without cancellation near the segment's face-flat end
-    if cs > 0.0:
-        sh = math.sin(0.5 * al)
-        num = (lz - b) + 2.0 * b * sh * sh
-    else:
-        ch = math.cos(0.5 * al)
-        num = (lz + b) - 2.0 * b * ch * ch
-    if sa > 0.0:
-        q = num / sa
-        q1 = (b - lz * ca) / (sa * sa)
-    elif num == 0.0:
-        q, q1 = 0.0, 0.0
-    else:
-        q, q1 = math.inf, 0.0
-    v = g + 0.5 * q * q / i1
-    v1 = g1 + q * q1 / i1
-    k = ered - v
-    m = i1 + g1 * g1
-    ad2 = 2.0 * max(k, 0.0) / m
-    n = 1.0 + (-g * ad2 * i1 - g1 * v1) / m            # g'' = -g
-    return k, n, g, g1, m, q, v1
 
 
 @njit(cache=True)
@@ -89,7 +59,7 @@ def _quadrature(a0, a1, cs, h, r, i1, lz, b, ered):
         s = 0.5 * (_GL_X[i] + 1.0)
         a = a0 + span * s * s * (3.0 - 2.0 * s)
         jac = abs(span) * 6.0 * s * (1.0 - s)
-        k, _, _, _, m, q, _ = _tilt_terms(a, cs, h, r, i1, lz, b, ered)
+        k, _, _, _, m, q, _ = tilt_terms(a, cs, h, r, i1, lz, b, ered)
         if k <= 0.0:
             continue
         inv_rate = math.sqrt(m / (2.0 * k))
@@ -98,22 +68,6 @@ def _quadrature(a0, a1, cs, h, r, i1, lz, b, ered):
         if sa > 0.0:
             dphi += 0.5 * _GL_W[i] * jac * inv_rate * q / (i1 * sa)
     return dt, dphi
-
-
-@njit(cache=True)
-def _bisect(lo, hi, which, cs, h, r, i1, lz, b, ered):
-    """Bisect K (which = 0) or N (which = 1) between lo (>= 0) and hi (< 0); returns (lo, hi)."""
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if mid == lo or mid == hi:
-            break
-        k, n, _, _, _, _, _ = _tilt_terms(mid, cs, h, r, i1, lz, b, ered)
-        f = k if which == 0 else n
-        if f >= 0.0:
-            lo = mid
-        else:
-            hi = mid
-    return lo, hi
 
 
 @njit(cache=True)
@@ -174,7 +128,7 @@ def slide_3d(state, counters, params):
     b = lx * nx + ly * ny + lz * nz                     # I3 omega3
     vx, vy = state[D_VX], state[D_VY]
     ered = disc_energy(state, i1, i3) - 0.5 * (vx * vx + vy * vy) - 0.5 * b * b / i3
-    k0, n0, _, _, m0, _, v10 = _tilt_terms(a0, cs, h, r, i1, lz, b, ered)
+    k0, n0, _, _, m0, _, v10 = tilt_terms(a0, cs, h, r, i1, lz, b, ered)
     at_turn = not abs(adot) > 1e-12 * (1.0 + math.sqrt(n1x * n1x + n1y * n1y + n1z * n1z))
     if not at_turn:
         sigma = 1.0 if adot > 0.0 else -1.0
@@ -183,35 +137,32 @@ def slide_3d(state, counters, params):
     dist = (seg_hi - a0) if sigma > 0.0 else (a0 - seg_lo)
 
     event = CUSP
-    a1 = a0 + sigma * dist
+    a1 = seg_hi if sigma > 0.0 else seg_lo              # the segment's end: the exact cusp
     if n0 < -1e-12:
         a1 = a0                                         # already past lift-off: leaves at once
         event = LIFTOFF
     elif dist > 0.0:
-        prev = a0
-        for j in range(1, _N_SCAN + 1):
-            aj = a0 + sigma * dist * j / _N_SCAN
-            if j == _N_SCAN:
-                aj = a0 + sigma * dist
-            kj, nj, _, _, _, _, _ = _tilt_terms(aj, cs, h, r, i1, lz, b, ered)
-            if kj < 0.0 or nj < 0.0:
-                a_turn = aj
-                a_lift = aj
-                if kj < 0.0:
-                    lo, _ = _bisect(prev, aj, 0, cs, h, r, i1, lz, b, ered)
-                    a_turn = lo
-                if nj < 0.0:
-                    _, hi = _bisect(prev, aj, 1, cs, h, r, i1, lz, b, ered)
-                    a_lift = hi
-                # the first along the slide: both lie in [prev, aj], so compare distances from a0
-                if kj < 0.0 and (nj >= 0.0 or sigma * (a_turn - a_lift) <= 0.0):
-                    a1, event = a_turn, TURN
-                else:
-                    a1, event = a_lift, LIFTOFF
-                break
-            prev = aj
+        status, prev, aj, kj, nj = first_root(a0, a1, sigma, cs, h, r, i1, lz, b, ered,
+                                              int(params[Q_MAX_ITER]))
+        if status < 0:
+            return BUDGET                               # state unchanged: the toss is truncated
+        if status > 0:
+            # [prev, aj] brackets the first root (disc_tilt.first_root): refine to round-off
+            a_turn = aj
+            a_lift = aj
+            if kj < 0.0:
+                lo, _ = bisect_root(prev, aj, 0, cs, h, r, i1, lz, b, ered)
+                a_turn = lo
+            if nj < 0.0:
+                _, hi = bisect_root(prev, aj, 1, cs, h, r, i1, lz, b, ered)
+                a_lift = hi
+            # the first along the slide: both lie in [prev, aj], so compare distances from a0
+            if kj < 0.0 and (nj >= 0.0 or sigma * (a_turn - a_lift) <= 0.0):
+                a1, event = a_turn, TURN
+            else:
+                a1, event = a_lift, LIFTOFF
 
-    k1, _, g, g1, m1, q1, _ = _tilt_terms(a1, cs, h, r, i1, lz, b, ered)
+    k1, _, g, g1, m1, q1, _ = tilt_terms(a1, cs, h, r, i1, lz, b, ered)
     rate = 0.0 if event == TURN else sigma * math.sqrt(2.0 * max(k1, 0.0) / m1)
     if params[Q_WITH_TIME] != 0.0:
         dt, dphi = _quadrature(a0, a1, cs, h, r, i1, lz, b, ered)
