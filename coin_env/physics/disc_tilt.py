@@ -18,7 +18,7 @@ K and of F = N M^2 (same sign as N, a polynomial in g, g', K, V', M) over alpha-
   the two ends), g' is decreasing (g'' = -g < 0) and g is concave (range: the ends, and its
   maximum sqrt(h^2 + R^2) where g' = 0 if that lies inside);
 * mean-value forms f(alpha) >= f(x) + min(0, min sigma f') |alpha - x| with enclosures of
-  K' = -V' and F' (from V'' and q''), which converge quadratically near a simple root;
+  K' = -V' and F' (from q''), which certify almost up to a simple root;
 * every interval operation is rounded outward by 2 ulps relative plus 1e-300 absolute
   (numba has no directed rounding), and libm's sin/cos (< 1 ulp) are widened the same way.
 """
@@ -127,115 +127,110 @@ def _hull(alo, ahi, blo, bhi):
 
 
 @njit(cache=True, inline="always")
-def _ends(al, cs, lz, b):
-    """Enclosures at the float al of cos, sin, the half-angle u (sin(al/2) if c_s > 0, else
-    cos(al/2)), L_z - b cos al and b - L_z cos al (the last two without cancellation at the pole)."""
+def tilt_end(al, cs, h, r, lz, b):
+    """Enclosures at the float al (a tuple of interval ends): cos, sin, u^2 (u = sin(al/2) if
+    c_s > 0, else cos(al/2)), L_z - b cos al, b - L_z cos al (both without cancellation at the
+    pole: cos = c_s (1 - 2u^2)), g and g'."""
     clo, chi = _out(math.cos(al), math.cos(al))
     slo, shi = _out(math.sin(al), math.sin(al))
-    if cs > 0.0:
-        u = math.sin(0.5 * al)
-    else:
-        u = math.cos(0.5 * al)
-    ulo, uhi = _out(u, u)
-    u2lo, u2hi = _sq(ulo, uhi)
-    # c_s = +1: cos = 1 - 2u^2; c_s = -1: cos = 2u^2 - 1
+    # u^2 = (1 - c_s cos)/2 = sin^2 / (2 (1 + c_s cos)): no cancellation, 1 + c_s cos in [1, 2]
+    alo, ahi = _sq(slo, shi)
+    dlo, dhi = _scale(2.0 * cs, clo, chi)
+    dlo, dhi = _out(2.0 + dlo, 2.0 + dhi)
+    u2lo, u2hi = _div(alo, ahi, dlo, dhi)
     alo, ahi = _out(lz - cs * b, lz - cs * b)
     tlo, thi = _scale(2.0 * cs * b, u2lo, u2hi)
     nlo, nhi = _add(alo, ahi, tlo, thi)
     alo, ahi = _out(b - cs * lz, b - cs * lz)
     tlo, thi = _scale(2.0 * cs * lz, u2lo, u2hi)
     dlo, dhi = _add(alo, ahi, tlo, thi)
-    return clo, chi, slo, shi, ulo, uhi, nlo, nhi, dlo, dhi
+    alo, ahi = _scale(cs * h, clo, chi)
+    tlo, thi = _scale(r, slo, shi)
+    glo, ghi = _add(alo, ahi, tlo, thi)
+    alo, ahi = _scale(-cs * h, slo, shi)
+    tlo, thi = _scale(r, clo, chi)
+    g1lo, g1hi = _add(alo, ahi, tlo, thi)
+    return (clo, chi, slo, shi, u2lo, u2hi, nlo, nhi, dlo, dhi, glo, ghi, g1lo, g1hi)
 
 
 @njit(cache=True)
-def enclose(lo, hi, cs, h, r, i1, lz, b, ered):
-    """Enclosures over alpha in [lo, hi] (within one segment) of K, K', F = N M^2 and F'.
+def enclose(e1, e2, c_top, g_top, cs, h, r, i1, lz, b, ered, derivs):
+    """Enclosures over alpha between the two ends e1, e2 (``tilt_end`` of lo <= hi, within one
+    segment) of K, F = N M^2 and of K', F' if ``derivs`` is 2, or 1 and K or F is not already
+    certified >= 0 (0: none). c_top: cos alpha where g' = 0; g_top >= sqrt(h^2 + R^2), g's maximum there.
 
-    Returns (k_lo, k_hi, kp_lo, kp_hi, f_lo, f_hi, fp_lo, fp_hi). Valid where sin alpha > 0.
+    Returns (k_lo, k_hi, kp_lo, kp_hi, f_lo, f_hi, fp_lo, fp_hi, with_derivs).
     """
-    c1lo, c1hi, s1lo, s1hi, u1lo, u1hi, n1lo, n1hi, d1lo, d1hi = _ends(lo, cs, lz, b)
-    c2lo, c2hi, s2lo, s2hi, u2lo, u2hi, n2lo, n2hi, d2lo, d2hi = _ends(hi, cs, lz, b)
     # monotone on the segment: the ranges are the hulls of the two ends
-    clo, chi = _hull(c1lo, c1hi, c2lo, c2hi)
-    slo, shi = _hull(s1lo, s1hi, s2lo, s2hi)
-    ulo, uhi = _hull(u1lo, u1hi, u2lo, u2hi)
-    nlo, nhi = _hull(n1lo, n1hi, n2lo, n2hi)            # L_z - b cos alpha
-    dlo, dhi = _hull(d1lo, d1hi, d2lo, d2hi)            # b - L_z cos alpha
-    csh = cs * h
+    clo, chi = _hull(e1[0], e1[1], e2[0], e2[1])
+    slo, shi = _hull(e1[2], e1[3], e2[2], e2[3])
+    u2lo, u2hi = _hull(e1[4], e1[5], e2[4], e2[5])
+    nlo, nhi = _hull(e1[6], e1[7], e2[6], e2[7])        # L_z - b cos alpha
+    dlo, dhi = _hull(e1[8], e1[9], e2[8], e2[9])        # b - L_z cos alpha
     # g concave: min at an end, max at the ends or sqrt(h^2 + R^2) where g' = 0
-    alo, ahi = _scale(csh, c1lo, c1hi)
-    blo, bhi = _scale(r, s1lo, s1hi)
-    ga_lo, ga_hi = _add(alo, ahi, blo, bhi)
-    alo, ahi = _scale(csh, c2lo, c2hi)
-    blo, bhi = _scale(r, s2lo, s2hi)
-    gb_lo, gb_hi = _add(alo, ahi, blo, bhi)
-    glo, ghi = _hull(ga_lo, ga_hi, gb_lo, gb_hi)
-    a_top = math.atan2(r, csh)
-    if lo - 1e-12 <= a_top <= hi + 1e-12:
-        ghi = max(ghi, math.hypot(h, r) * (1.0 + _U))
+    glo, ghi = _hull(e1[10], e1[11], e2[10], e2[11])
+    if e2[0] <= c_top <= e1[1]:                         # cos decreasing: a_top in [lo, hi]
+        ghi = max(ghi, g_top)
     # g' decreasing (g'' = -g < 0): g'(hi) <= g' <= g'(lo)
-    alo, ahi = _scale(-csh, s1lo, s1hi)
-    blo, bhi = _scale(r, c1lo, c1hi)
-    _, g1hi = _add(alo, ahi, blo, bhi)
-    alo, ahi = _scale(-csh, s2lo, s2hi)
-    blo, bhi = _scale(r, c2lo, c2hi)
-    g1lo, _ = _add(alo, ahi, blo, bhi)
-    # q = (L_z - b cos)/sin, q' = (b - L_z cos)/sin^2, q'' = (L_z (1 + cos^2) - 2 b cos)/sin^3
+    g1lo, g1hi = e2[12], e1[13]
+    # q = (L_z - b cos)/sin, q' = (b - L_z cos)/sin^2
     qlo, qhi = _div(nlo, nhi, slo, shi)
-    s2lo_, s2hi_ = _sq(slo, shi)
-    q1lo, q1hi = _div(dlo, dhi, s2lo_, s2hi_)
-    # L_z (1 + cos^2) - 2 b cos = 2 (L_z - c_s b) c_s cos + 4 L_z u^4 (u the half-angle term)
-    alo, ahi = _scale(2.0 * cs * (lz - cs * b), clo, chi)
-    u2lo, u2hi = _sq(ulo, uhi)
-    u4lo, u4hi = _sq(u2lo, u2hi)
-    blo, bhi = _scale(4.0 * lz, u4lo, u4hi)
-    ddlo, ddhi = _add(alo, ahi, blo, bhi)
-    s3lo, s3hi = _mul(s2lo_, s2hi_, slo, shi)
-    q2lo, q2hi = _div(ddlo, ddhi, s3lo, s3hi)
-    # V = g + q^2/(2 I1), V' = g' + q q'/I1, V'' = -g + (q'^2 + q q'')/I1
+    sslo, sshi = _sq(slo, shi)
+    q1lo, q1hi = _div(dlo, dhi, sslo, sshi)
+    # V = g + q^2/(2 I1), V' = g' + q q'/I1
     alo, ahi = _sq(qlo, qhi)
     alo, ahi = _scale(0.5 / i1, alo, ahi)
     vlo, vhi = _add(glo, ghi, alo, ahi)
-    alo, ahi = _mul(qlo, qhi, q1lo, q1hi)
-    alo, ahi = _scale(1.0 / i1, alo, ahi)
+    plo, phi = _mul(qlo, qhi, q1lo, q1hi)                  # P = q q'
+    alo, ahi = _scale(1.0 / i1, plo, phi)
     v1lo, v1hi = _add(g1lo, g1hi, alo, ahi)
-    alo, ahi = _sq(q1lo, q1hi)
-    blo, bhi = _mul(qlo, qhi, q2lo, q2hi)
-    alo, ahi = _add(alo, ahi, blo, bhi)
-    alo, ahi = _scale(1.0 / i1, alo, ahi)
-    v2lo, v2hi = _sub(alo, ahi, glo, ghi)
     klo, khi = _sub(ered, ered, vlo, vhi)
-    kplo, kphi = -v1hi, -v1lo
-    # M = I1 + g'^2; F = M^2 - 2 I1 g K - g' V' M
+    # M = I1 + g'^2; F = N M^2 = M^2 - 2 I1 g K - g' V' M = I1 M - 2 I1 g K - g' P M / I1,
+    # P = q q' (the g'^2 of M - g' V' cancelled by hand: a tighter enclosure)
     alo, ahi = _sq(g1lo, g1hi)
     mlo, mhi = _add(i1, i1, alo, ahi)
-    m2lo, m2hi = _sq(mlo, mhi)
     gklo, gkhi = _mul(glo, ghi, klo, khi)
     gklo, gkhi = _scale(2.0 * i1, gklo, gkhi)
-    gvlo, gvhi = _mul(g1lo, g1hi, v1lo, v1hi)              # g' V'
-    gvmlo, gvmhi = _mul(gvlo, gvhi, mlo, mhi)
-    alo, ahi = _sub(m2lo, m2hi, gklo, gkhi)
-    flo, fhi = _sub(alo, ahi, gvmlo, gvmhi)
-    # F' = -4 M g g' - 2 I1 g' K + 2 I1 g V' + g V' M - g' V'' M + 2 g g'^2 V'
+    gplo, gphi = _mul(g1lo, g1hi, plo, phi)                # g' P
+    alo, ahi = _mul(gplo, gphi, mlo, mhi)
+    alo, ahi = _scale(1.0 / i1, alo, ahi)
+    tlo, thi = _scale(i1, mlo, mhi)
+    tlo, thi = _sub(tlo, thi, gklo, gkhi)
+    flo, fhi = _sub(tlo, thi, alo, ahi)
+    if derivs == 0 or (derivs == 1 and klo >= 0.0 and flo >= 0.0):
+        return klo, khi, 0.0, 0.0, flo, fhi, 0.0, 0.0, False
+    # q'' = (L_z (1 + cos^2) - 2 b cos)/sin^3, the numerator = 2 (L_z - c_s b) c_s cos + 4 L_z u^4
+    alo, ahi = _scale(2.0 * cs * (lz - cs * b), clo, chi)
+    u4lo, u4hi = _sq(u2lo, u2hi)
+    tlo, thi = _scale(4.0 * lz, u4lo, u4hi)
+    alo, ahi = _add(alo, ahi, tlo, thi)
+    s3lo, s3hi = _mul(sslo, sshi, slo, shi)
+    q2lo, q2hi = _div(alo, ahi, s3lo, s3hi)
+    # P' = q'^2 + q q''
+    alo, ahi = _sq(q1lo, q1hi)
+    tlo, thi = _mul(qlo, qhi, q2lo, q2hi)
+    pplo, pphi = _add(alo, ahi, tlo, thi)
+    # F' = -2 I1 g g' - 2 I1 g' K + 2 I1 g V' + (g P M - g' P' M + 2 g g'^2 P) / I1
+    # (M' = -2 g g', K' = -V', g'' = -g)
     gg1lo, gg1hi = _mul(glo, ghi, g1lo, g1hi)
-    t1lo, t1hi = _mul(mlo, mhi, gg1lo, gg1hi)
-    t1lo, t1hi = _scale(-4.0, t1lo, t1hi)
+    t1lo, t1hi = _scale(-2.0 * i1, gg1lo, gg1hi)
     t2lo, t2hi = _mul(g1lo, g1hi, klo, khi)
     t2lo, t2hi = _scale(-2.0 * i1, t2lo, t2hi)
-    gv1lo, gv1hi = _mul(glo, ghi, v1lo, v1hi)             # g V'
-    t3lo, t3hi = _scale(2.0 * i1, gv1lo, gv1hi)
-    t4lo, t4hi = _mul(gv1lo, gv1hi, mlo, mhi)
-    t5lo, t5hi = _mul(g1lo, g1hi, v2lo, v2hi)
-    t5lo, t5hi = _mul(t5lo, t5hi, mlo, mhi)
-    t6lo, t6hi = _mul(gg1lo, gg1hi, gvlo, gvhi)            # g g' . g' V'
+    t3lo, t3hi = _mul(glo, ghi, v1lo, v1hi)
+    t3lo, t3hi = _scale(2.0 * i1, t3lo, t3hi)
+    alo, ahi = _mul(glo, ghi, plo, phi)
+    t4lo, t4hi = _mul(alo, ahi, mlo, mhi)                  # g P M
+    alo, ahi = _mul(g1lo, g1hi, pplo, pphi)
+    t5lo, t5hi = _mul(alo, ahi, mlo, mhi)                  # g' P' M
+    t6lo, t6hi = _mul(gg1lo, gg1hi, gplo, gphi)            # g g' . g' P
     t6lo, t6hi = _scale(2.0, t6lo, t6hi)
-    alo, ahi = _add(t1lo, t1hi, t2lo, t2hi)
-    alo, ahi = _add(alo, ahi, t3lo, t3hi)
-    alo, ahi = _add(alo, ahi, t4lo, t4hi)
-    alo, ahi = _sub(alo, ahi, t5lo, t5hi)
-    fplo, fphi = _add(alo, ahi, t6lo, t6hi)
-    return klo, khi, kplo, kphi, flo, fhi, fplo, fphi
+    alo, ahi = _sub(t4lo, t4hi, t5lo, t5hi)
+    alo, ahi = _add(alo, ahi, t6lo, t6hi)
+    alo, ahi = _scale(1.0 / i1, alo, ahi)
+    tlo, thi = _add(t1lo, t1hi, t2lo, t2hi)
+    tlo, thi = _add(tlo, thi, t3lo, t3hi)
+    fplo, fphi = _add(tlo, thi, alo, ahi)
+    return klo, khi, -v1hi, -v1lo, flo, fhi, fplo, fphi, True
 
 
 @njit(cache=True, inline="always")
@@ -245,6 +240,15 @@ def _mean_value_lo(base, dlo, dhi, sigma, w):
     if dmin >= 0.0:
         return base
     return base + dmin * w * (1.0 + _U) - abs(base) * _U - _TINY
+
+
+@njit(cache=True, inline="always")
+def _predicted(base, dlo, dhi, sigma, w):
+    """The width the mean-value form would certify (w if it does)."""
+    dmin = dlo if sigma > 0.0 else -dhi
+    if dmin >= 0.0:
+        return w
+    return min(w, 0.9 * base / -dmin)
 
 
 @njit(cache=True)
@@ -258,45 +262,68 @@ def first_root(a0, a_end, sigma, cs, h, r, i1, lz, b, ered, max_iter):
     (K(x), N(x) >= 0, K(y) < 0 or N(y) < 0), which is the first one: each function negative
     at y has exactly one root in [x, y] (strictly decreasing there) while the other is
     certified, or |y - x| <= w_min; -1: max_iter enclosures spent (x the certified part).
+    The trial width is at most the local scale min(x, pi - x) / 2 (q varies on it near a
+    pole) at the start and on the way towards the pole;
+    certified: x = y and the width doubles (is kept if the last trial failed); not: it shrinks
+    to the mean-value form's prediction, by a factor 2 to 16.
     """
+    hyp = math.hypot(h, r)
+    c_top, g_top = cs * h / hyp, hyp * (1.0 + 2.0 * _U)
     x = a0
+    ex = tilt_end(x, cs, h, r, lz, b)
     kb, fb = 0.0, 0.0          # lower bounds at x: K, N >= 0 hold there (the start, or certified)
-    w = abs(a_end - a0)
+    w = 0.5 * min(x, math.pi - x)
+    shrunk = False             # the last trial at this x failed: keep the width after a success
     for _ in range(max_iter):
         rem = abs(a_end - x)
         if rem == 0.0:
             return 0, a_end, a_end, 0.0, 0.0
+        if cs * sigma < 0.0:                             # towards the pole: at most half way there
+            w = min(w, 0.5 * (x if cs > 0.0 else math.pi - x))
         if w >= rem:
             w, y = rem, a_end
         else:
             y = x + sigma * w
-        lo, hi = (x, y) if sigma > 0.0 else (y, x)
-        klo, _, kplo, kphi, flo, _, fplo, fphi = enclose(lo, hi, cs, h, r, i1, lz, b, ered)
-        k_ok = max(klo, _mean_value_lo(kb, kplo, kphi, sigma, w)) >= 0.0
-        f_ok = max(flo, _mean_value_lo(fb, fplo, fphi, sigma, w)) >= 0.0
+        w_act = abs(y - x) * (1.0 + _U)
+        ey = tilt_end(y, cs, h, r, lz, b)
+        if sigma > 0.0:
+            klo, _, kplo, kphi, flo, _, fplo, fphi, dv = enclose(ex, ey, c_top, g_top, cs, h, r, i1, lz, b, ered, 1)
+        else:
+            klo, _, kplo, kphi, flo, _, fplo, fphi, dv = enclose(ey, ex, c_top, g_top, cs, h, r, i1, lz, b, ered, 1)
+        k_ok = klo >= 0.0 or (dv and _mean_value_lo(kb, kplo, kphi, sigma, w_act) >= 0.0)
+        f_ok = flo >= 0.0 or (dv and _mean_value_lo(fb, fplo, fphi, sigma, w_act) >= 0.0)
         if k_ok and f_ok:
-            x = y
-            kb, fb = _base(x, cs, h, r, i1, lz, b, ered)
-            w *= 2.0
+            x, ex = y, ey
+            kb, fb = _base(ex, c_top, g_top, cs, h, r, i1, lz, b, ered)
+            if not shrunk:
+                w *= 2.0
+            shrunk = False
             continue
         k_dec = (-kphi if sigma > 0.0 else kplo) > 0.0      # sigma K' < 0 on the interval
         f_dec = (-fphi if sigma > 0.0 else fplo) > 0.0
-        w_min = TOL_ROOT * min(x, math.pi - x)
+        w_min = max(TOL_ROOT * min(x, math.pi - x), 4.0 * _U * abs(x))
         if (k_ok or k_dec) and (f_ok or f_dec) or w <= w_min:
             ky, ny, _, _, _, _, _ = tilt_terms(y, cs, h, r, i1, lz, b, ered)
             if ky < 0.0 or ny < 0.0:
                 if w <= w_min or ((k_ok or ky < 0.0) and (f_ok or ny < 0.0)):
                     return 1, x, y, ky, ny
             elif w <= w_min:                                 # a tangency: step over it
-                x = y
-                kb, fb = _base(x, cs, h, r, i1, lz, b, ered)
+                x, ex = y, ey
+                kb, fb = _base(ex, c_top, g_top, cs, h, r, i1, lz, b, ered)
+                shrunk = False
                 continue
-        w *= 0.5
+        w_new = 0.5 * w
+        if not k_ok:
+            w_new = min(w_new, _predicted(kb, kplo, kphi, sigma, w))
+        if not f_ok:
+            w_new = min(w_new, _predicted(fb, fplo, fphi, sigma, w))
+        w = max(w_new, 0.0625 * w)
+        shrunk = True
     return -1, x, x, 0.0, 0.0
 
 
 @njit(cache=True, inline="always")
-def _base(x, cs, h, r, i1, lz, b, ered):
+def _base(ex, c_top, g_top, cs, h, r, i1, lz, b, ered):
     """Lower bounds of K and F at x for the mean-value forms (>= 0: x is certified)."""
-    klo, _, _, _, flo, _, _, _ = enclose(x, x, cs, h, r, i1, lz, b, ered)
+    klo, _, _, _, flo, _, _, _, _ = enclose(ex, ex, c_top, g_top, cs, h, r, i1, lz, b, ered, 0)
     return max(klo, 0.0), max(flo, 0.0)

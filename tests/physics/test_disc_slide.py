@@ -14,7 +14,7 @@ from coin_env.physics.codes import BUDGET, CUSP, LIFTOFF, SLIDING, TURN
 from coin_env.physics.disc_params import (D_CONTACT, D_LX, D_LZ, D_MODE, D_NX, D_NZ, D_TURN_A, D_VZ, D_Z,
                                           N_DCOUNTERS, N_DSTATE, Q_MAX_ITER, Disc, pack_3d)
 from coin_env.physics.disc_slide import slide_3d
-from coin_env.physics.disc_tilt import TOL_ROOT, bisect_root, enclose, first_root, tilt_terms
+from coin_env.physics.disc_tilt import TOL_ROOT, bisect_root, enclose, first_root, tilt_end, tilt_terms
 from coin_env.physics.params import Numerics
 
 HALF_PI = 0.5 * math.pi
@@ -178,7 +178,10 @@ def test_enclosures_contain_k_f_and_their_derivatives(slide, e_kin, rel_width):
     ered = -tilt_terms(lo, cs, h, r, i1, lz, b, 0.0)[0] + e_kin
     al = np.linspace(lo, hi, 201)
     k, _, f, kp, fp = ref_terms(al, cs, beta, lz, b, ered)
-    klo, khi, kplo, kphi, flo, fhi, fplo, fphi = enclose(lo, hi, cs, h, r, i1, lz, b, ered)
+    hyp = math.hypot(h, r)
+    ends = tilt_end(lo, cs, h, r, lz, b), tilt_end(hi, cs, h, r, lz, b)
+    klo, khi, kplo, kphi, flo, fhi, fplo, fphi, _ = enclose(*ends, cs * h / hyp, hyp * (1 + 2**-50), cs, h, r,
+                                                            i1, lz, b, ered, 2)
     for val, a, z in ((k, klo, khi), (kp, kplo, kphi), (f, flo, fhi), (fp, fplo, fphi)):
         slack = 1e-12 * (1.0 + np.abs(val).max())          # the numpy reference's own rounding
         assert np.all(val >= a - slack) and np.all(val <= z + slack)
