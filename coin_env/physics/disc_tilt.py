@@ -262,8 +262,9 @@ def first_root(a0, a_end, sigma, cs, h, r, i1, lz, b, ered, max_iter):
     (K(x), N(x) >= 0, K(y) < 0 or N(y) < 0), which is the first one: each function negative
     at y has exactly one root in [x, y] (strictly decreasing there) while the other is
     certified, or |y - x| <= w_min; -1: max_iter enclosures spent (x the certified part).
-    The trial width is at most the local scale min(x, pi - x) / 2 (q varies on it near a
-    pole) at the start and on the way towards the pole;
+    The first trial width is the local scale min(x, pi - x) / 2; towards the pole a trial
+    goes at most to 2 a_bar from it (a_bar: where the centrifugal barrier q^2/(2 I1) reaches
+    E_red), and within 4 a_bar at most half way (q varies on the scale of the tilt there);
     certified: x = y and the width doubles (is kept if the last trial failed); not: it shrinks
     to the mean-value form's prediction, by a factor 2 to 16.
     """
@@ -274,12 +275,16 @@ def first_root(a0, a_end, sigma, cs, h, r, i1, lz, b, ered, max_iter):
     kb, fb = 0.0, 0.0          # lower bounds at x: K, N >= 0 hold there (the start, or certified)
     w = 0.5 * min(x, math.pi - x)
     shrunk = False             # the last trial at this x failed: keep the width after a success
+    # the centrifugal barrier: q^2/(2 I1) > E_red within a_bar = |L_z - c_s b| / sqrt(2 I1 E_red)
+    # (roughly) of the pole
+    a_bar = abs(lz - cs * b) / math.sqrt(2.0 * i1 * max(ered, 1e-300))
     for _ in range(max_iter):
         rem = abs(a_end - x)
         if rem == 0.0:
             return 0, a_end, a_end, 0.0, 0.0
-        if cs * sigma < 0.0:                             # towards the pole: at most half way there
-            w = min(w, 0.5 * (x if cs > 0.0 else math.pi - x))
+        if cs * sigma < 0.0:                             # towards the pole: see the docstring
+            d_pole = x if cs > 0.0 else math.pi - x
+            w = min(w, max(0.5 * d_pole, d_pole - 2.0 * a_bar))
         if w >= rem:
             w, y = rem, a_end
         else:
