@@ -24,8 +24,8 @@ from numba import literally, njit, prange
 from .codes import (BUDGET, EDGE, FIXED, FLIGHT, HEADS, IMPACT, LAUNCH, NOT_FIXED, SLIDE_START,
                     SLIDING, TAILS, TRUNCATED)
 from .friction import entry_impulse, friction_impulse, glide, slide_friction, tangential_impulse
-from .flight import (advance, corner_geometry, corner_lifts, corner_signs, drop_to_unit_height,
-                     free_roots, lift_window, next_root, reduce_angle, sincos)
+from .flight import (advance, corner_geometry, corner_signs, drop_to_unit_height, lift_window,
+                     next_root, reduce_angle, sincos)
 from .impact import apply_impulse, energy, restitution, settled, slide, two_point_impulse
 from .params import (CUSP_SIMULTANEOUS, C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, N_COUNTERS,
                      N_STATE, N_STATE_FRICTION, P_BETA, P_CONTACT_TOL, P_COSB, P_K2, P_MAX_ITER,
@@ -41,10 +41,10 @@ _NEAR = 1e-6
 
 # flight_iter: the search goes on (not an event code, codes.py)
 CONTINUE = -1
-# probe_values' tuple: sin, cos theta, lowest corner height, Case-2 step, t_up, the four
-# corners' roots
-Q_SIN, Q_COS, Q_AMIN, Q_STEP, Q_TUP, Q_T0, Q_T1, Q_T2, Q_T3 = range(9)
-N_PROBE = 9
+# probe_values' tuple: sin, cos theta, Case-2 step of the free corners, t_up, the bit masks
+# of the corners in contact and of the lifting corners (floats: bit c = corner c)
+Q_SIN, Q_COS, Q_STEP, Q_TUP, Q_CONTACT, Q_LIFT = range(6)
+N_PROBE = 6
 # event_begin: the event is a flight search (not an event code)
 IN_FLIGHT = -2
 
@@ -78,34 +78,78 @@ def flight_begin(state, params, friction=0):
 
 
 @njit(cache=True, inline="always")
-def probe_values(z, v, om, theta, sinb, cosb):
-    """The branch-free head of a flight-search iteration from the state's (Z, V, omega,
-    theta): a tuple of N_PROBE floats, indexed by the Q_* constants.
+def _corner_rules(a, u, y, z, om, om2, eps2, curv, vrest, tol):
+    """The contact rules of one corner (height a, lever arm y, vertical speed u), without
+    branches: (in contact, lifting off the floor, eq.-(7) root).
 
-    sin and cos of theta (``flight.sincos``); the lowest corner height and the Case-2
-    step, the smallest of the four corners' eq. (7) roots (Q_T0.., corner order;
-    curvature bound eq. 8; ``flight.free_roots``); t_up = 2(1 - Z)/(V + sqrt(V^2 +
-    2(Z - 1))), the time the rising centre takes to reach Z = 1 (the excursion skip;
-    meaningful only for V > 0 and V^2 + 2(Z - 1) > 0). Pure arithmetic with selects, no
-    branches: the lane batch evaluates it for all lanes in one vectorised loop
-    (``lanes._probe``).
+    In contact: within ``tol`` of the floor (and within 1e-6: ``_NEAR``) and approaching
+    (u < -vrest) or resting (|u| <= vrest) while the floor must push on it (not
+    ``flight.corner_lifts``: free acceleration f2 = -1 + Z_c omega^2 < 0, or f2 ~ 0 and
+    jerk <= 0). Lifting: within 1e-6, not in contact, ``corner_lifts`` and u >= -vrest;
+    its bound is max(root, ``lift_window``), taken by ``_lift_steps``. The root is
+    ``flight.next_root(a, u, curv)`` operation for operation (its clamp of a < 0 and its
+    branch on the sign of u as selects). These are the float operations of the loop over
+    corners they replaced, so the bits are the same.
     """
-    st, ct = sincos(theta)
-    curv = 0.5 * (1.0 + om * om)                            # eq. (8) bound
-    a0, a1, a2, a3, t0, t1, t2, t3 = free_roots(z, v, om, st, ct, sinb, cosb, curv)
-    a_min = min(min(a0, a1), min(a2, a3))
-    step = min(min(t0, t1), min(t2, t3))
-    rise = v * v + 2.0 * (z - 1.0)
-    den = v + math.sqrt(rise if rise > 0.0 else 0.0)
-    t_up = 2.0 * (1.0 - z) / (den if den > 0.0 else 1.0)
-    return st, ct, a_min, step, t_up, t0, t1, t2, t3
+    near = a <= _NEAR
+    d2 = -1.0 + (z - a) * om2                               # f2 of the free corner
+    jerk = -y * om * om2
+    lifting = (d2 > eps2) | ((d2 >= -eps2) & (jerk > 0.0))  # flight.corner_lifts
+    contact = near & (a <= tol) & ((u < -vrest) | ((u <= vrest) & (not lifting)))
+    lift = near & (not contact) & lifting & (u >= -vrest)
+    ac = 0.0 if a < 0.0 else a
+    d = math.sqrt(u * u + 4.0 * ac * curv)
+    neg = u < 0.0
+    t = (2.0 * ac if neg else u + d) / (d - u if neg else 2.0 * curv)
+    return contact, lift, t
 
 
 @njit(cache=True, inline="always")
-def flight_probe(state, params):
-    """``probe_values`` of a state: a tuple of N_PROBE floats."""
+def probe_values(z, v, om, theta, sinb, cosb, vrest, tol):
+    """The branch-free part of a flight-search iteration from the state's (Z, V, omega,
+    theta) and the search's u_rest (``vrest``, ``flight_begin``): a tuple of N_PROBE
+    floats, indexed by the Q_* constants.
+
+    sin and cos of theta (``flight.sincos``); each corner's contact rules
+    (``_corner_rules``; height and lever arm as ``flight.corner_geometry``'s, eqs. 6, 12);
+    the Case-2 step, the smallest eq.-(7) root of the corners neither in contact nor
+    lifting (curvature bound eq. 8); t_up = 2(1 - Z)/(V + sqrt(V^2 + 2(Z - 1))), the time
+    the rising centre takes to reach Z = 1 (the excursion skip; meaningful only for V > 0
+    and V^2 + 2(Z - 1) > 0); the bit masks of the corners in contact and of the lifting
+    ones. Pure arithmetic with selects, no branches: the lane batch evaluates it for all
+    lanes in one vectorised loop (``lanes._probe``).
+    """
+    st, ct = sincos(theta)
+    om2 = om * om
+    curv = 0.5 * (1.0 + om2)                                # eq. (8) bound
+    eps2 = 1e-12 * (1.0 + om2)
+    sm = st * cosb - ct * sinb          # sin(theta - beta): corners j2 = -1
+    sp = st * cosb + ct * sinb          # sin(theta + beta): corners j2 = +1
+    cm = ct * cosb + st * sinb          # cos(theta - beta)
+    cp = ct * cosb - st * sinb          # cos(theta + beta)
+    # corners 0..3 (flight.corner_signs): height z + j1 sin, lever arm y = j1 cos, U = V + y om
+    c0, l0, t0 = _corner_rules(z - sm, v - cm * om, -cm, z, om, om2, eps2, curv, vrest, tol)
+    c1, l1, t1 = _corner_rules(z - sp, v - cp * om, -cp, z, om, om2, eps2, curv, vrest, tol)
+    c2, l2, t2 = _corner_rules(z + sm, v + cm * om, cm, z, om, om2, eps2, curv, vrest, tol)
+    c3, l3, t3 = _corner_rules(z + sp, v + cp * om, cp, z, om, om2, eps2, curv, vrest, tol)
+    inf = math.inf
+    step = min(min(inf if c0 | l0 else t0, inf if c1 | l1 else t1),
+               min(inf if c2 | l2 else t2, inf if c3 | l3 else t3))
+    contact = ((1.0 if c0 else 0.0) + (2.0 if c1 else 0.0)) + ((4.0 if c2 else 0.0)
+                                                              + (8.0 if c3 else 0.0))
+    lifts = ((1.0 if l0 else 0.0) + (2.0 if l1 else 0.0)) + ((4.0 if l2 else 0.0)
+                                                            + (8.0 if l3 else 0.0))
+    rise = v * v + 2.0 * (z - 1.0)
+    den = v + math.sqrt(rise if rise > 0.0 else 0.0)
+    t_up = 2.0 * (1.0 - z) / (den if den > 0.0 else 1.0)
+    return st, ct, step, t_up, contact, lifts
+
+
+@njit(cache=True, inline="always")
+def flight_probe(state, params, vrest):
+    """``probe_values`` of a state in a search with u_rest ``vrest``: N_PROBE floats."""
     return probe_values(state[S_Z], state[S_V], state[S_OMEGA], state[S_THETA],
-                        params[P_SINB], params[P_COSB])
+                        params[P_SINB], params[P_COSB], vrest, params[P_CONTACT_TOL])
 
 
 @njit(cache=True, inline="always")
@@ -117,60 +161,43 @@ def flight_iter(state, counters, params, vrest, law=0, friction=0, cusp=0):
     event code returned. ``vrest`` is ``flight_begin``'s. It is ``flight_probe``
     followed by ``flight_resolve``.
     """
-    return flight_resolve(state, counters, params, vrest, flight_probe(state, params), law,
-                          friction, cusp)
+    return flight_resolve(state, counters, params, vrest, flight_probe(state, params, vrest),
+                          law, friction, cusp)
 
 
 @njit(cache=True, inline="always")
 def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cusp=0):
     """The rest of a flight-search iteration after ``probe_values`` (``probe``): Case 1
-    (Z > 1, eq. 9), the contact rules near the floor, the impact or slide start, the
-    excursion skip, the Case-2 advance. Returns CONTINUE or the event code."""
+    (Z > 1, eq. 9), the impact or slide start of the corners in contact, the lifting
+    corners' lift windows, the excursion skip, the Case-2 advance. Returns CONTINUE or
+    the event code."""
     counters[C_ITERATIONS] += 1
-    st, ct, a_min, step, t_up = (probe[Q_SIN], probe[Q_COS], probe[Q_AMIN], probe[Q_STEP],
-                                 probe[Q_TUP])
-    sinb, cosb, k2 = params[P_SINB], params[P_COSB], params[P_K2]
-    tol = params[P_CONTACT_TOL]
     z = state[S_Z]
     if z > 1.0:
         drop_to_unit_height(state)                          # Case 1, eq. (9)
         return CONTINUE
+    st, ct, step, t_up = probe[Q_SIN], probe[Q_COS], probe[Q_STEP], probe[Q_TUP]
+    sinb, cosb, k2 = params[P_SINB], params[P_COSB], params[P_K2]
     v, om = state[S_V], state[S_OMEGA]
-    curv = 0.5 * (1.0 + om * om)                            # eq. (8) bound, as flight_probe's
+    contact = int(probe[Q_CONTACT])
     hit = -1
     hit_u = 0.0
     hit_y = 0.0
     rest1 = -1                                          # friction: resting corners
     rest2 = -1
-    if a_min <= _NEAR:
-        # a corner is at (or near) the floor: contact, resting and lifting rules
-        om2 = om * om
-        w4 = om2 * om2
-        eps2 = 1e-12 * (1.0 + om2)
-        step = math.inf
+    if contact:
         for c in range(4):
-            j1, j2 = corner_signs(c)
-            a, y = corner_geometry(z, st, ct, sinb, cosb, j1, j2)
-            u = v + y * om
-            if a <= _NEAR:
-                d2 = -1.0 + (z - a) * om2               # f'' of the free corner
-                lifting = corner_lifts(d2, -y * om * om2, eps2)
-                if a <= tol and (u < -vrest or (u <= vrest and not lifting)):
-                    if (friction or cusp == CUSP_SIMULTANEOUS) and u >= -vrest:
-                        if rest1 < 0:
-                            rest1 = c
-                        else:
-                            rest2 = c
-                    if hit < 0 or u < hit_u:            # the fastest approach goes first
-                        hit, hit_u, hit_y = c, u, y
-                    continue
-                t = next_root(a, u, curv)
-                if lifting and u >= -vrest:
-                    t = max(t, lift_window(u, d2, -y * om * om2, w4))
-            else:
-                t = probe[Q_T0 + c]                     # Case 2, eq. (7): next_root(a, u, curv)
-            if t < step:
-                step = t
+            if contact & (1 << c):
+                j1, j2 = corner_signs(c)
+                _, y = corner_geometry(z, st, ct, sinb, cosb, j1, j2)
+                u = v + y * om
+                if (friction or cusp == CUSP_SIMULTANEOUS) and u >= -vrest:
+                    if rest1 < 0:
+                        rest1 = c
+                    else:
+                        rest2 = c
+                if hit < 0 or u < hit_u:                # the fastest approach goes first
+                    hit, hit_u, hit_y = c, u, y
     if hit >= 0:
         state[S_CORNER] = hit
         if hit_u < -vrest:
@@ -198,6 +225,9 @@ def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cus
         state[S_MODE] = SLIDING
         counters[C_SLIDES] += 1
         return SLIDE_START
+    lifts = int(probe[Q_LIFT])
+    if lifts:
+        step = _lift_steps(lifts, step, z, v, om, st, ct, sinb, cosb, 0.5 * (1.0 + om * om))
     if v > 0.0:
         rise = v * v + 2.0 * (z - 1.0)
         if rise > 0.0 and step >= t_up:
@@ -207,6 +237,31 @@ def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cus
             return CONTINUE
     advance(state, step)
     return CONTINUE
+
+
+@njit(cache=True)
+def _lift_steps(lifts, step, z, v, om, st, ct, sinb, cosb, curv):
+    """The Case-2 step with the lifting corners (bits of ``lifts``) included: each one's
+    bound is max(next_root, lift_window) (``flight_resolve``).
+
+    ``step`` is the other corners' minimum. A lifting corner whose eq.-(7) root already
+    reaches ``step`` cannot lower the minimum whatever its lift window, so its window
+    (two cube roots) is skipped: the minimum is the same number either way.
+    """
+    om2 = om * om
+    w4 = om2 * om2
+    out = step
+    for c in range(4):
+        if lifts & (1 << c):
+            j1, j2 = corner_signs(c)
+            a, y = corner_geometry(z, st, ct, sinb, cosb, j1, j2)
+            u = v + y * om
+            t = next_root(a, u, curv)
+            if t < step:
+                t = max(t, lift_window(u, -1.0 + (z - a) * om2, -y * om * om2, w4))
+                if t < out:
+                    out = t
+    return out
 
 
 @njit(cache=True)
@@ -222,9 +277,10 @@ def _flight(state, counters, params, law=0, friction=0, cusp=0):
     removed (the limit of the accumulating bounces of Fig. 3). A resting corner
     that lifts is bounded by ``lift_window`` instead, so it never stalls the step.
 
-    Speed (docs/speed.md): the four roots come from the branch-free
-    ``flight.free_roots`` (the same arithmetic; corners within 1e-6 of the floor then
-    get the contact rules); sin and cos
+    Speed (docs/speed.md): the four corners' contact rules and roots are evaluated
+    without branches (``probe_values``: masks of the corners in contact and lifting,
+    the free corners' smallest root), the rare contact and lift-window work after them
+    (``flight_resolve``); sin and cos
     of theta from one ``flight.sincos``; and a step that would carry the rising centre
     past Z = 1 is replaced by the flight to its falling crossing of Z = 1 (no corner
     can touch while Z > 1: Case 1 from below).

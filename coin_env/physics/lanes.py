@@ -30,7 +30,8 @@ from .kernel import (CONTINUE, IN_FLIGHT, N_BATCH_COUNTS, N_FINAL, N_LOG, N_PROB
                      flight_begin, flight_resolve, init_state, probe_values, toss, toss_result,
                      truncated_before)
 from .params import (C_EVENTS, C_IMPACTS, N_COUNTERS, N_STATE, N_STATE_FRICTION, P_BETA,
-                     P_COSB, P_MAX_ITER, P_SINB, S_OMEGA, S_T, S_THETA, S_TURNS, S_V, S_VX, S_Z)
+                     P_CONTACT_TOL, P_COSB, P_MAX_ITER, P_SINB, S_OMEGA, S_T, S_THETA, S_TURNS,
+                     S_V, S_VX, S_Z)
 
 LANES = 16         # tosses interleaved per thread (docs/speed.md, the table of K)
 CHUNK = 256        # tosses per thread task
@@ -101,9 +102,10 @@ def _refill(lane, nxt, hi, z, v, theta, omega, params, max_events, outcomes, cou
 
 
 @njit(cache=True, error_model="numpy")
-def _probe(x, sinb, cosb, probe):
+def _probe(x, sinb, cosb, tol, probe):
     """``kernel.probe_values`` of every lane into the columns of ``probe`` (N_PROBE,
-    n_lanes), from the lanes' (Z, V, omega, theta) in the columns of ``x`` (4, n_lanes).
+    n_lanes), from the lanes' (Z, V, omega, theta, u_rest) in the columns of ``x``
+    (5, n_lanes).
 
     One loop over the lanes without branches, which LLVM vectorises (AVX2: four lanes
     per instruction; it needs contiguous rows, a run-time trip count, a loop of moderate
@@ -112,7 +114,8 @@ def _probe(x, sinb, cosb, probe):
     scalar registers.
     """
     for lane in range(x.shape[1]):
-        q = probe_values(x[0, lane], x[1, lane], x[2, lane], x[3, lane], sinb, cosb)
+        q = probe_values(x[0, lane], x[1, lane], x[2, lane], x[3, lane], sinb, cosb,
+                         x[4, lane], tol)
         for j in literal_unroll(_ROWS):
             probe[j, lane] = q[j]
 
@@ -120,7 +123,7 @@ def _probe(x, sinb, cosb, probe):
 @njit(cache=True, inline="always")
 def _column(p, j):
     """Column j of the probe array as ``kernel.flight_probe``'s tuple."""
-    return (p[0, j], p[1, j], p[2, j], p[3, j], p[4, j], p[5, j], p[6, j], p[7, j], p[8, j])
+    return (p[0, j], p[1, j], p[2, j], p[3, j], p[4, j], p[5, j])
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -132,7 +135,7 @@ def search_pass(states, counters, rows, params, vrest, iters, x, probe, events, 
     (rows[j] < 0: the lane is idle), with that search's ``vrest[j]``
     (``kernel.flight_begin``) and iteration count ``iters[j]``. ``events[j]`` gets
     CONTINUE, the event code, or BUDGET once the search's ``max_iter`` iterations
-    have run without an event (``kernel._flight``'s rule). ``x`` (4, n) and ``probe``
+    have run without an event (``kernel._flight``'s rule). ``x`` (5, n) and ``probe``
     (N_PROBE, n) are scratch. First ``kernel.probe_values`` for all lanes at once
     (``_probe``, vectorised), then ``kernel.flight_resolve`` lane by lane.
 
@@ -149,7 +152,8 @@ def search_pass(states, counters, rows, params, vrest, iters, x, probe, events, 
             x[1, lane] = states[r, S_V]
             x[2, lane] = states[r, S_OMEGA]
             x[3, lane] = states[r, S_THETA]
-    _probe(x, params[P_SINB], params[P_COSB], probe)
+            x[4, lane] = vrest[lane]
+    _probe(x, params[P_SINB], params[P_COSB], params[P_CONTACT_TOL], probe)
     for lane in range(n_lanes):
         r = rows[lane]
         if r < 0:
@@ -200,7 +204,7 @@ def _chunk(lo, hi, z, v, theta, omega, params, max_events, outcomes, counts, fin
 def lane_scratch(n_lanes):
     """The per-lane arrays of ``search_pass``: rows, vrest, iters, x, probe, events."""
     return (np.full(n_lanes, -1, np.int64), np.zeros(n_lanes), np.zeros(n_lanes, np.int64),
-            np.zeros((4, n_lanes)), np.empty((N_PROBE, n_lanes)), np.zeros(n_lanes, np.int64))
+            np.zeros((5, n_lanes)), np.empty((N_PROBE, n_lanes)), np.zeros(n_lanes, np.int64))
 
 
 @njit(cache=True)
