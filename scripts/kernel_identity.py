@@ -14,7 +14,8 @@ through this checkout (each in its own process, one thread), and compares:
   dynamics amplifies a 1e-16 change into a different outcome, and a kernel that
   rounds differently (not a different physics) flips a like fraction.
 
-Verdicts: a low drop is "identical" (0 differ), "within round-off" (no more differ
+Each row also says whether outcomes, the five counters and the final states are equal
+byte for byte (``bit_identical``). Verdicts: a low drop is "identical" (0 differ), "within round-off" (no more differ
 than the baseline's own 1-ulp floor) or "DIFFERS"; the high drop "P_e equal" if
 McNemar's p >= 0.05. Exit status 1 if any configuration fails.
 
@@ -64,6 +65,9 @@ def _worker(config_path: str, out_path: str, nudge: bool) -> None:
             theta = np.nextafter(theta, np.inf)
         res = run_batch(Coin(c["beta"], c["gamma"]), theta, c["z_drop"], check=False)
         arrays[f"c{i}"] = res.outcomes
+        arrays[f"c{i}_rest"] = np.concatenate(   # counters and final state, for the bit check
+            [np.stack([res.impacts, res.slides, res.liftoffs, res.cusps, res.events], 1)
+             .astype(np.float64), res.final], axis=1)
     np.savez(out_path, **arrays)
 
 
@@ -81,6 +85,14 @@ def _mcnemar(a: np.ndarray, b: np.ndarray) -> dict:
     n10 = int(np.count_nonzero(~a & b))
     p = binomtest(n01, n01 + n10, 0.5).pvalue if n01 + n10 else 1.0
     return {"base_only": n01, "new_only": n10, "p_value": float(p)}
+
+
+def _same_bits(base: dict, new: dict, i: int) -> bool:
+    """Outcomes, the five counters and the final states of configuration i equal byte for
+    byte (False also when a baseline predates the saved counters)."""
+    k = f"c{i}_rest"
+    return bool(k in base and k in new and base[f"c{i}"].tobytes() == new[f"c{i}"].tobytes()
+                and base[k].tobytes() == new[k].tobytes())
 
 
 def main(argv=None) -> int:
@@ -116,7 +128,8 @@ def main(argv=None) -> int:
         row = dict(c, differ=int(np.count_nonzero(a != b)),
                    base_vs_nudged_base=int(np.count_nonzero(a != nudged[f"c{i}"])),
                    p_edge_base=float(np.mean(a == EDGE)), p_edge_new=float(np.mean(b == EDGE)),
-                   truncated_base=int(np.count_nonzero(a == TRUNCATED)), truncated_new=int(np.count_nonzero(b == TRUNCATED)))
+                   truncated_base=int(np.count_nonzero(a == TRUNCATED)), truncated_new=int(np.count_nonzero(b == TRUNCATED)),
+                   bit_identical=_same_bits(base, new, i))
         if c["z_drop"] >= 100:
             row["mcnemar"] = _mcnemar(a == EDGE, b == EDGE)
             row["verdict"] = "P_e equal" if row["mcnemar"]["p_value"] >= 0.05 else "P_E DIFFERS"
@@ -134,7 +147,7 @@ def main(argv=None) -> int:
             print(f"beta {r['beta']:.4g} gamma {r['gamma']} Z_d {r['z_drop']:g}: {r['differ']} of "
                   f"{r['tosses']} outcomes differ (baseline vs itself with theta_d 1 ulp up: "
                   f"{r['base_vs_nudged_base']}); P_e {r['p_edge_base']:.5g} -> {r['p_edge_new']:.5g}"
-                  f"{extra}: {r['verdict']}")
+                  f"{extra}: {r['verdict']}{' (bit-identical)' if r['bit_identical'] else ''}")
         print("ok" if ok else "FAILED")
     return 0 if ok else 1
 
