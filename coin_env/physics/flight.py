@@ -45,33 +45,13 @@ def next_root(a, b, c):
 
 
 @njit(cache=True, inline="always")
-def _root(a, b, c):
-    """``next_root`` for a > 0 without branches (the same operations, selected)."""
+def next_root_select(a, b, c):
+    """``next_root`` without branches: the same operations, its clamp of a < 0 and its
+    choice on the sign of b as selects (the vectorised flight probe, kernel.probe_values)."""
+    a = 0.0 if a < 0.0 else a
     d = math.sqrt(b * b + 4.0 * a * c)
     neg = b < 0.0
     return (2.0 * a if neg else b + d) / (d - b if neg else 2.0 * c)
-
-
-@njit(cache=True, inline="always")
-def free_roots(z, v, om, st, ct, sinb, cosb, curv):
-    """The four corners' heights (a0..a3) and eq. (7) roots (t0..t3) with curvature bound
-    ``curv`` (eq. 8), from sin/cos (st, ct) of theta.
-
-    Straight-line and branch-free, so the four corners are evaluated side by side;
-    the arithmetic is ``corner_geometry``'s and ``next_root``'s, operation for
-    operation. A root is valid only for a corner above the floor (height > 0): the
-    caller applies the contact rules to corners at or near it.
-    """
-    sm = st * cosb - ct * sinb          # sin(theta - beta): corners j2 = -1
-    sp = st * cosb + ct * sinb          # sin(theta + beta): corners j2 = +1
-    cm = ct * cosb + st * sinb          # cos(theta - beta)
-    cp = ct * cosb - st * sinb          # cos(theta + beta)
-    a0, a1, a2, a3 = z - sm, z - sp, z + sm, z + sp     # corners 0..3 (corner_signs)
-    t0 = _root(a0, v - cm * om, curv)
-    t1 = _root(a1, v - cp * om, curv)
-    t2 = _root(a2, v + cm * om, curv)
-    t3 = _root(a3, v + cp * om, curv)
-    return a0, a1, a2, a3, t0, t1, t2, t3
 
 
 # fdlibm's minimax polynomials for sin and cos on [-pi/4, pi/4] (__kernel_sin, __kernel_cos)

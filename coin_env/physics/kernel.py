@@ -25,7 +25,7 @@ from .codes import (BUDGET, EDGE, FIXED, FLIGHT, HEADS, IMPACT, LAUNCH, NOT_FIXE
                     SLIDING, TAILS, TRUNCATED)
 from .friction import entry_impulse, friction_impulse, glide, slide_friction, tangential_impulse
 from .flight import (advance, corner_geometry, corner_signs, drop_to_unit_height, lift_window,
-                     next_root, reduce_angle, sincos)
+                     next_root, next_root_select, reduce_angle, sincos)
 from .impact import apply_impulse, energy, restitution, settled, slide, two_point_impulse
 from .params import (CUSP_SIMULTANEOUS, C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, N_COUNTERS,
                      N_STATE, N_STATE_FRICTION, P_BETA, P_CONTACT_TOL, P_COSB, P_K2, P_MAX_ITER,
@@ -87,9 +87,8 @@ def _corner_rules(a, u, y, z, om, om2, eps2, curv, vrest, tol):
     ``flight.corner_lifts``: free acceleration f2 = -1 + Z_c omega^2 < 0, or f2 ~ 0 and
     jerk <= 0). Lifting: within 1e-6, not in contact, ``corner_lifts`` and u >= -vrest;
     its bound is max(root, ``lift_window``), taken by ``_lift_steps``. The root is
-    ``flight.next_root(a, u, curv)`` operation for operation (its clamp of a < 0 and its
-    branch on the sign of u as selects). These are the float operations of the loop over
-    corners they replaced, so the bits are the same.
+    ``flight.next_root_select``, ``next_root`` operation for operation. These are the
+    float operations of the loop over corners they replaced, so the bits are the same.
     """
     near = a <= _NEAR
     d2 = -1.0 + (z - a) * om2                               # f2 of the free corner
@@ -97,11 +96,7 @@ def _corner_rules(a, u, y, z, om, om2, eps2, curv, vrest, tol):
     lifting = (d2 > eps2) | ((d2 >= -eps2) & (jerk > 0.0))  # flight.corner_lifts
     contact = near & (a <= tol) & ((u < -vrest) | ((u <= vrest) & (not lifting)))
     lift = near & (not contact) & lifting & (u >= -vrest)
-    ac = 0.0 if a < 0.0 else a
-    d = math.sqrt(u * u + 4.0 * ac * curv)
-    neg = u < 0.0
-    t = (2.0 * ac if neg else u + d) / (d - u if neg else 2.0 * curv)
-    return contact, lift, t
+    return contact, lift, next_root_select(a, u, curv)
 
 
 @njit(cache=True, inline="always")
