@@ -42,8 +42,8 @@ def _resting_state(beta, sg, n0, L, i1, jerk_case):
 
     if jerk_case:
         _, d2 = rates(L)
-        if d2 <= 0.0:
-            return None
+        if not d2 > 1e-4 * (L @ L) / i1 ** 2:
+            return None                                   # (nearly) no rotational lift: no jerk case
         L = L / math.sqrt(d2)                             # the rotational part of m'' goes as |L|^2
     d1, _ = rates(L)
     state = np.zeros(N_DSTATE)
