@@ -357,26 +357,19 @@ def _kernel_fn(cfg: _Config, which: str):
     counters = np.zeros(N_COUNTERS, np.int64)
     params = np.zeros(N_PARAMS)
     max_events = cfg.numerics.max_events
+    a = np.zeros(1)
+    # (paper dispatcher, scene dispatcher, arguments of a first call)
+    plain, fx, args = {
+        "next_event": (kernel.next_event, kernel.next_event, (state, counters, params)),
+        "toss": (kernel.toss, kernel.toss_fx, (state, counters, params, max_events, _NO_LOG)),
+        "toss_batch": (kernel.toss_batch, kernel.toss_batch_fx, (a, a, a, a, params, max_events)),
+    }[which]
     if cfg.flags is None:
         # loaded (or compiled) once under the cross-process lock, on an all-zero state
         # that is fixed at once (E = 0 < 1); then called directly
-        if which == "next_event":
-            fn, args = kernel.next_event, (state, counters, params)
-        elif which == "toss":
-            fn, args = kernel.toss, (state, counters, params, max_events, _NO_LOG)
-        else:
-            a = np.zeros(1)
-            fn, args = kernel.toss_batch, (a, a, a, a, params, max_events)
-        first_call(which, fn, *args)
-        return fn, ()
-    if which == "next_event":
-        dispatcher, args = kernel.next_event, (state, counters, params)
-    elif which == "toss":
-        dispatcher, args = kernel.toss_fx, (state, counters, params, max_events, _NO_LOG)
-    else:
-        a = np.zeros(1)
-        dispatcher, args = kernel.toss_batch_fx, (a, a, a, a, params, max_events)
-    return _fx_entry(dispatcher, args, cfg.flags), cfg.flags
+        first_call(which, plain, *args)
+        return plain, ()
+    return _fx_entry(fx, args, cfg.flags), cfg.flags
 
 
 def _fresh_state(cfg: _Config, launch: dict):
