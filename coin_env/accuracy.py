@@ -224,7 +224,8 @@ class AccuracyStudy:
 
 def accuracy_study(quick: bool = True, seed: int = 0, progress=None) -> AccuracyStudy:
     """The whole ``coin-toss accuracy`` study (``quick``: a few minutes on 2 cores)."""
-    from .experiments import NICKEL, paper_scene
+    from .experiments import paper_scene
+    from .measured import NICKEL
     tosses = 200_000 if quick else 1_000_000
     z_low = 20.0
     num = numerical_study(tosses=tosses, seed=seed, progress=progress)

@@ -197,12 +197,12 @@ def _check_paper_scene(beta, gamma, z_drop):
 
 
 def _cmd_fit(args):
-    from . import experiments as ex
+    from . import measured as ms
     from .figures import plot_glm
     png = output_image("--out", args.out)
     for beta in args.betas:
         _check_paper_scene(beta, args.gamma, args.z_drop)
-    ext = ex.glm_extrapolation(args.betas, args.gamma, args.z_drop, args.tosses, args.seed,
+    ext = ms.glm_extrapolation(args.betas, args.gamma, args.z_drop, args.tosses, args.seed,
                                targets=tuple(args.targets))
     with writing("--out", png):
         plot_glm(ext).savefig(png, dpi=130)
@@ -222,19 +222,20 @@ def _cmd_fit(args):
 
 def _cmd_nickel(args):
     from . import experiments as ex
-    _check_paper_scene(ex.NICKEL.beta, ex.GAMMA_PAPER, args.z_drop)
+    from . import measured as ms
+    _check_paper_scene(ms.NICKEL.beta, ex.GAMMA_PAPER, args.z_drop)
     # a count, not a bar toward --max-tosses: the run stops at the precision, long before the cap
     bar, _ = toss_bar(args, None, "nickel, direct")
     try:
-        direct = ex.pe_sequential(ex.NICKEL.beta, ex.GAMMA_PAPER, args.z_drop, seed=args.seed,
+        direct = ex.pe_sequential(ms.NICKEL.beta, ex.GAMMA_PAPER, args.z_drop, seed=args.seed,
                                   rel_precision=args.rel_precision, max_tosses=args.max_tosses,
                                   progress=None if bar is None else bar.update)
     finally:
         if bar is not None:
             bar.close()
-    ext = ex.glm_extrapolation(seed=args.seed + 1, z_drop=args.z_drop, tosses=args.tosses_per_beta,
-                               targets=(ex.NICKEL.beta,))
-    best = ext.best(ex.NICKEL.beta)
+    ext = ms.glm_extrapolation(seed=args.seed + 1, z_drop=args.z_drop, tosses=args.tosses_per_beta,
+                               targets=(ms.NICKEL.beta,))
+    best = ext.best(ms.NICKEL.beta)
     claim = 1 / 6000
     out = {"direct": direct.to_dict(), "logistic": best, "logistic_models": ext.rows[0],
            "paper": {"p_edge": claim, "one_in": 6000},
@@ -243,7 +244,7 @@ def _cmd_nickel(args):
     def one_in(p):
         return f"1 in {1 / p:,.0f}" if p > 0 else "none"
     text = "\n".join([
-        f"American nickel, beta = {ex.NICKEL.beta}, gamma = {ex.GAMMA_PAPER}, k = 0.5, Z_d = {args.z_drop:g}",
+        f"American nickel, beta = {ms.NICKEL.beta}, gamma = {ex.GAMMA_PAPER}, k = 0.5, Z_d = {args.z_drop:g}",
         f"  direct (sequential CS)  P_e = {direct.p:.4g} [{direct.ci_lo:.4g}, {direct.ci_hi:.4g}]  "
         f"= {one_in(direct.p)}  ({direct.edges} edges in {direct.tosses:,} tosses)",
         f"  logistic from thick beta, {best['model']}: P_e = {best['p']:.4g} [{best['lo']:.4g}, "

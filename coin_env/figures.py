@@ -163,14 +163,14 @@ def plot_fig5(grid, experiments=None, pound=None, nickel=None, pound_ref=None, n
     Parameters
     ----------
     grid : ``experiments.PeGrid``.
-    experiments : sequence of ``experiments.Nut`` (default Table I): rectangles spanning
+    experiments : sequence of ``measured.Nut`` (default Table I): rectangles spanning
         beta +- beta_err and P_obs +- sigma_obs.
     pound, nickel : optional model ``PointEstimate`` (filled marker with CI).
-    pound_ref, nickel_ref : optional ``experiments.RealCoin``: the paper's claim (x) and
+    pound_ref, nickel_ref : optional ``measured.RealCoin``: the paper's claim (x) and
         observation (open diamond with +-1 sigma).
     """
     if experiments is None:
-        from .experiments import TABLE_I
+        from .measured import TABLE_I
         experiments = TABLE_I
     fig = Figure(figsize=(7.5, 5.5), layout="constrained")
     ax = fig.add_subplot()
@@ -273,7 +273,7 @@ def plot_pe_vs_zdrop(data, z_used: float, marks: dict | None = None) -> Figure:
 
 
 def plot_glm(ext, measured: dict | None = None) -> Figure:
-    """P_e(beta) of ``experiments.glm_extrapolation``: the simulated points with their CIs,
+    """P_e(beta) of ``measured.glm_extrapolation``: the simulated points with their CIs,
     every fitted GLM with its 95 % band down to the smallest target, and ``measured``
     ({label: (beta, p, lo, hi)}) direct estimates for comparison.
 

@@ -56,7 +56,7 @@ LAUNCH_KEYS = ("theta", "z_drop", "v_drop", "omega_drop")
 
 def _finite(name, value):
     """A finite float, or ValueError naming ``name`` (the scenes' number check)."""
-    from .scenes import _num          # scenes imports this module: imported at call time
+    from .scene_parts import _num     # scene_parts imports this module: imported at call time
     return _num(name, value)
 
 

@@ -95,7 +95,7 @@ class TablePerformed:
 
     def z_scores(self) -> np.ndarray:
         """(model - observed) / sqrt(sigma_obs^2 + sigma_model^2), (n_spread, n_nut)."""
-        from .experiments import z_score
+        from .measured import z_score
         p = self.p
         return np.array([[z_score(p[s, j], np.sqrt(p[s, j] * (1 - p[s, j]) / self.tosses),
                                   int(self.obs_edges[j]), int(self.obs_tosses[j]))
@@ -157,7 +157,7 @@ class TablePerformed:
     @classmethod
     def from_dict(cls, d: dict) -> "TablePerformed":
         """Inverse of ``to_dict`` (the derived fields are recomputed)."""
-        from .experiments import TABLE_I
+        from .measured import TABLE_I
         a = np.asarray
         return cls(tuple(d["spreads"]), tuple(d["launches"]), tuple(d["nuts"]), tuple(n.label for n in TABLE_I),
                    a(d["gammas"], float), float(d["gamma"]), int(d["tosses"]), int(d["seed"]),
@@ -169,7 +169,7 @@ def table_performed(spreads=None, gammas=GAMMAS, tosses: int = 30_000, seed: int
                     progress=None) -> TablePerformed:
     """Simulate every nut under every spread and gamma; point (s, g, j) uses seed
     ``child_seeds(seed, n)[(s * n_gamma + g) * n_nut + j]``."""
-    from .experiments import TABLE_I
+    from .measured import TABLE_I
     spreads = dict(SPREADS if spreads is None else spreads)
     gammas = np.asarray(gammas, float).reshape(-1)
     if not np.any(np.isclose(gammas, gamma)):

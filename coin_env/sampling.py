@@ -374,7 +374,7 @@ def _importance(scene, counter, *, seed, rel_precision, confidence, max_tosses, 
     import dataclasses
 
     from stats import importance
-    from .scenes import _PAPER_THETA
+    from .scene_parts import _PAPER_THETA
     lo, hi, folded = importance_range(scene)
     if folded and (scene.launch.theta != _PAPER_THETA or not scene.fixed_launch
                    or scene.launch.omega_drop != 0.0):

@@ -5,7 +5,8 @@ sets (``check_field``), so a flag and a TOML field have one range.
 """
 
 from .presets import PRESETS
-from .scenes import _SECTIONS, Scene, scene_dict
+from .scene_parts import _SECTIONS
+from .scenes import Scene, scene_dict
 
 #: (attribute of the parsed args, flag, section, field) of the flags that override a
 #: scene's fields, in the order the CLI lists them (errors name the first bad one)

@@ -2,7 +2,8 @@
 
 import argparse
 
-from coin_env.experiments import NICKEL, POUND, TABLE_I, Z_DROP, pe_grid
+from coin_env.experiments import Z_DROP, pe_grid
+from coin_env.measured import NICKEL, POUND, TABLE_I
 from coin_env.figures import plot_fig5
 
 

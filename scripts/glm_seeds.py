@@ -1,6 +1,6 @@
 """The paper's route to the nickel (logistic fit through thick coins) over several seeds.
 
-For each seed: ``coin_env.experiments.glm_extrapolation`` (beta in THICK_BETAS, gamma 0.4, Z_d 1e4,
+For each seed: ``coin_env.ms.glm_extrapolation`` (beta in THICK_BETAS, gamma 0.4, Z_d 1e4,
 N tosses per beta), every model's goodness of fit (deviance and Pearson X2 on their d.o.f.) and the
 best converged model's nickel prediction, with the quasi-binomial interval when the fit fails its
 test. The summary states what holds across the seeds: the spread of the best prediction and
@@ -18,6 +18,7 @@ import sys
 import numpy as np
 
 from coin_env import experiments as ex
+from coin_env import measured as ms
 
 
 def main(argv=None) -> int:
@@ -30,8 +31,8 @@ def main(argv=None) -> int:
     print("| seed | best model | deviance / dof (p) | Pearson X2 | scale | P_e(0.04) [95 % CI] | 1 in | 1/6000 inside |")
     print("|---|---|---|---|---|---|---|---|")
     for seed in args.seeds:
-        ext = ex.glm_extrapolation(tosses=args.tosses, seed=seed, targets=(ex.NICKEL.beta,))
-        best = ext.best(ex.NICKEL.beta)
+        ext = ms.glm_extrapolation(tosses=args.tosses, seed=seed, targets=(ms.NICKEL.beta,))
+        best = ext.best(ms.NICKEL.beta)
         inside = best["lo"] <= 1 / 6000 <= best["hi"]
         runs.append({"seed": seed, "best": best, "fits": ext.to_dict()["fits"], "paper_inside": inside})
         print(f"| {seed} | {best['model']} | {best['deviance']:.1f} / {best['df_resid']:.0f} "

@@ -28,8 +28,8 @@ def no_work(monkeypatch):
     """Every entry point that tosses coins raises: an error must come before any work."""
     def tripwire(*a, **k):
         raise AssertionError("work started before the arguments were validated")
-    from coin_env import accuracy, remote, report
-    for mod, name in ((experiments, "glm_extrapolation"), (experiments, "pe_sequential"),
+    from coin_env import accuracy, measured, remote, report
+    for mod, name in ((measured, "glm_extrapolation"), (experiments, "pe_sequential"),
                       (remote, "run_estimate"), (accuracy, "accuracy_study"), (report, "reproduce")):
         monkeypatch.setattr(mod, name, tripwire)
 

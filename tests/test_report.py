@@ -7,6 +7,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from coin_env import experiments as ex
+from coin_env import measured as ms
 from coin_env import figures
 from coin_env.physics import Coin, Launch, Outcome, trajectory
 
@@ -14,24 +15,24 @@ from coin_env.physics import Coin, Launch, Outcome, trajectory
 # --- the paper's constants ---------------------------------------------------------
 
 def test_table_i_counts_reproduce_the_printed_p_e():
-    assert [n.label for n in ex.TABLE_I] == ["A,B", "D,E", "G,H", "J,K,L"]
-    assert [n.tosses for n in ex.TABLE_I] == [373, 810, 739, 1500]
-    assert [n.edges for n in ex.TABLE_I] == [44, 51, 17, 20]
-    for nut in ex.TABLE_I:
+    assert [n.label for n in ms.TABLE_I] == ["A,B", "D,E", "G,H", "J,K,L"]
+    assert [n.tosses for n in ms.TABLE_I] == [373, 810, 739, 1500]
+    assert [n.edges for n in ms.TABLE_I] == [44, 51, 17, 20]
+    for nut in ms.TABLE_I:
         assert round(nut.p_obs, 3) == nut.p_paper
 
 
 def test_beta_used_is_aspect_for_thick_nuts_and_tip_over_for_thin():
-    assert [(n.beta, n.beta_err) for n in ex.TABLE_I] == [(0.430, 0.002), (0.354, 0.004), (0.23, 0.02),
+    assert [(n.beta, n.beta_err) for n in ms.TABLE_I] == [(0.430, 0.002), (0.354, 0.004), (0.23, 0.02),
                                                           (0.19, 0.02)]
-    assert [n.beta_source for n in ex.TABLE_I] == ["aspect", "aspect", "tip-over", "tip-over"]
+    assert [n.beta_source for n in ms.TABLE_I] == ["aspect", "aspect", "tip-over", "tip-over"]
 
 
 def test_real_coins():
-    assert (ex.POUND.beta, ex.POUND.edges, ex.POUND.tosses) == (0.14, 6, 1000)
-    assert ex.POUND.claimed_p == pytest.approx(0.0055)
-    assert (ex.NICKEL.beta, ex.NICKEL.claimed_p) == (0.04, pytest.approx(1 / 6000))
-    assert ex.NICKEL.p_obs is None
+    assert (ms.POUND.beta, ms.POUND.edges, ms.POUND.tosses) == (0.14, 6, 1000)
+    assert ms.POUND.claimed_p == pytest.approx(0.0055)
+    assert (ms.NICKEL.beta, ms.NICKEL.claimed_p) == (0.04, pytest.approx(1 / 6000))
+    assert ms.NICKEL.p_obs is None
 
 
 # --- estimates ----------------------------------------------------------------------
@@ -126,7 +127,7 @@ def test_z_score_hand_example():
     # A,B: 44/373 observed; model p = 0.1 with sigma 0.01:
     # p_obs = 0.117962, sigma_obs^2 = p_obs (1 - p_obs) / 373 = 2.78946e-4
     # z = (0.1 - 0.117962) / sqrt(2.78946e-4 + 1e-4) = -0.92274
-    assert ex.z_score(0.1, 0.01, 44, 373) == pytest.approx(-0.92274, abs=1e-4)
+    assert ms.z_score(0.1, 0.01, 44, 373) == pytest.approx(-0.92274, abs=1e-4)
 
 
 def _fake(beta, gamma, p, n=10_000):
@@ -135,9 +136,9 @@ def _fake(beta, gamma, p, n=10_000):
 
 
 def test_table1_comparison_with_given_models():
-    models = [_fake(n.beta, 0.4, p) for n, p in zip(ex.TABLE_I, (0.1, 0.06, 0.02, 0.014))]
-    ml = [_fake(n.beta, 0.3, p) for n, p in zip(ex.TABLE_I, (0.12, 0.07, 0.025, 0.016))]
-    t = ex.table1_comparison(0.3, models=models, models_ml=ml)
+    models = [_fake(n.beta, 0.4, p) for n, p in zip(ms.TABLE_I, (0.1, 0.06, 0.02, 0.014))]
+    ml = [_fake(n.beta, 0.3, p) for n, p in zip(ms.TABLE_I, (0.12, 0.07, 0.025, 0.016))]
+    t = ms.table1_comparison(0.3, models=models, models_ml=ml)
     r = t.rows[0]
     sm = math.sqrt(0.1 * 0.9 / 10_000)
     expect = (0.1 - 44 / 373) / math.sqrt((44 / 373) * (1 - 44 / 373) / 373 + sm ** 2)
@@ -148,18 +149,18 @@ def test_table1_comparison_with_given_models():
 
 
 def test_table1_comparison_simulates_when_no_models():
-    t = ex.table1_comparison(tosses=2000, seed=1, z_drop=100.0)
+    t = ms.table1_comparison(tosses=2000, seed=1, z_drop=100.0)
     assert len(t.rows) == 4 and t.gamma_ml is None and t.chi2_ml is None
     assert all(r.model.gamma == 0.4 and r.model.tosses == 2000 for r in t.rows)
 
 
 def test_gamma_fit_shapes():
-    g = ex.gamma_fit([0.3, 0.5], 100.0, 1000, seed=0)
+    g = ms.gamma_fit([0.3, 0.5], 100.0, 1000, seed=0)
     assert g.p_model.shape == (2, 4) and g.loglik.shape == (2,)
     assert g.method.startswith("stats.gamma_likelihood")
     assert np.isfinite(g.gamma_ml)
     ests = g.model_estimates(0)
-    assert [e.beta for e in ests] == [n.beta for n in ex.TABLE_I]
+    assert [e.beta for e in ests] == [n.beta for n in ms.TABLE_I]
     assert ex.pe_point(ests[0].beta, 0.3, 100.0, 1000, ests[0].seed).edges == ests[0].edges
 
 
@@ -187,7 +188,7 @@ def test_figures_return_figures(fig3_toss):
     pt = ex.pe_point(0.14, 0.4, 50.0, 500, 1)
     s = ex.pe_vs_zdrop(0.4, [0.4, 0.8], [3.0, 30.0], 200, seed=0)
     b = ex.basins(0.3, 0.4, (2.0, 20.0), 100)
-    figs = [figures.plot_fig3(fig3_toss), figures.plot_fig5(g, ex.TABLE_I, pt, pt, ex.POUND, ex.NICKEL),
+    figs = [figures.plot_fig3(fig3_toss), figures.plot_fig5(g, ms.TABLE_I, pt, pt, ms.POUND, ms.NICKEL),
             figures.plot_basins(b), figures.plot_pe_vs_zdrop(s, 30.0, {"nut": 22.0})]
     assert all(isinstance(f, Figure) for f in figs)
     assert len(figs[0].axes[0].lines) >= 2
