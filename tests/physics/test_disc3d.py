@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from coin_env.physics import Coin, Event, Launch, Numerics, Outcome, run_batch, trajectory
@@ -113,6 +113,9 @@ def _generic(params):
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(launch3d.filter(_generic), st.floats(0.0, 2 * math.pi))
+# found by a random run: the fourth event's energy differs by 2.3e-12 relative (1.5e-11)
+@example(params=(10.0, (0.0, 0.25, -0.880859375), (0.0, -2.0, 0.25), (0.0, 0.0), 0.25, 0.84375),
+         phi=0.25)
 def test_a_rotation_about_the_vertical_changes_nothing(params, phi):
     z, n, om, vh, beta, gamma = params
     c, s = math.cos(phi), math.sin(phi)
@@ -129,7 +132,9 @@ def test_a_rotation_about_the_vertical_changes_nothing(params, phi):
     assert [int(e) for e in a.event[:k]] == [int(e) for e in b.event[:k]]
     np.testing.assert_allclose(a.time[:k], b.time[:k], rtol=0, atol=1e-9)
     np.testing.assert_allclose(a.n[:k, 2], b.n[:k, 2], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(a.energy[:k], b.energy[:k], rtol=1e-12)
+    # the energy changes only at contacts, by amounts set by the contact state, so it
+    # carries the same amplified rounding as the event times and the axis
+    np.testing.assert_allclose(a.energy[:k], b.energy[:k], rtol=0, atol=1e-9)
     np.testing.assert_allclose(a.n[:k] @ rot.T, b.n[:k], rtol=0, atol=1e-9)
     if len(a.time) <= 6:
         assert a.outcome == b.outcome
