@@ -106,3 +106,16 @@ def test_learn_tosser_raises_the_edge_rate_through_gym_make_vec(tmp_path, capsys
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     first, last = res["ci"][0], res["ci"][-1]
     assert last[0] > first[1] and res["edge_rate"][-1] > 5 * res["edge_rate"][0]   # intervals apart
+
+
+def test_contact_sensitivity_reports_every_identity_configuration(capsys):
+    # kernel_identity's 13 configurations, tiny: counts of differing outcomes, the nickel's McNemar
+    import json
+    _load("contact_sensitivity.py").main(["--tosses", "300", "--high-tosses", "300", "--json"])
+    rows = json.loads(capsys.readouterr().out)
+    assert len(rows) == 13
+    assert all(0 <= r["differ_tol"] <= r["tosses"] and 0 <= r["differ_ulp"] <= r["tosses"] for r in rows)
+    assert [r for r in rows if "mcnemar_tol" in r][0]["z_drop"] == 1e4
+    # low drops: only beta 0.4, gamma 0.8, Z_d 10 moved outcomes (170 in 1e5, docs/speed.md);
+    # at that rate 300 seeded tosses expect 0.5, and 4 or more has Poisson probability 0.2 %
+    assert sum(r["differ_tol"] for r in rows[:12]) <= 3
