@@ -1,10 +1,11 @@
-"""The paper's numbers and the simulations that reproduce them (Murray & Teare 1993).
+"""The simulations behind the paper's figures (Murray & Teare 1993): P_e estimates, the
+(gamma, beta) grid of Fig. 5, P_e against Z_d, the theta_d basins.
 
 Every function here returns data (frozen dataclasses of arrays, each with
 ``to_dict()`` for JSON); nothing here plots. The paper's measurements and the
 comparisons with them (Table I, the gamma fit, the extrapolation to the nickel) are in
-``coin_env.measured``. ``coin_env.figures`` draws the
-data and ``coin_env.report`` strings it together.
+``coin_env.measured``. ``coin_env.figures`` draws the data, ``coin_env.report`` runs
+the reproduction and ``coin_env.report_text`` writes it up.
 
 Units are the paper's (Sec. II): g = 1, m = 1, half-diagonal of the cross
 section = 1, so Z_d is a drop height in half-diagonals.

@@ -3,7 +3,7 @@
 Each bound keeps a typo (``--tosses 1e20``, ``--workers 1000000``) from starting a run
 that would never end or would exhaust memory; each is far above what any sensible run
 needs. They are enforced where the value enters: the CLI's option types
-(``coin_env.cliargs``) and the scene validation (``coin_env.scenes``), and documented
+(``coin_env.cliargs``) and the scene validation (``coin_env.scene_parts``), and documented
 in ``docs/cli.md``. Changing one here changes it everywhere.
 
 MAX_TOSSES

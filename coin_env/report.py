@@ -1,8 +1,9 @@
 """``coin-toss reproduce``: regenerate the paper's figures and numbers into a directory.
 
-``reproduce(out_dir)`` runs the experiments of ``coin_env.experiments``, draws
-them with ``coin_env.figures`` and writes PNGs, ``report.md`` (every number
-with the command line that regenerates it) and ``results.json``.
+``reproduce(out_dir)`` runs the experiments of ``coin_env.experiments`` and
+``coin_env.measured``, draws them with ``coin_env.figures`` and writes PNGs,
+``report.md`` (``coin_env.report_text``: every number with the command line that
+regenerates it) and ``results.json``.
 
 Units are the paper's: g = 1, half-diagonal = 1 (Z_d in half-diagonals).
 

@@ -8,9 +8,12 @@ configurations of ``kernel_identity.py`` (the same seeded launches): the default
 (contact_tol 1e-12) against itself with a smaller tolerance (the searches then take their
 last step or two further, moving every contact by up to 1e-12), beside the 1-ulp floor
 (every drop angle moved by one unit in the last place). At Z_d = 1e4 it also gives the
-paired edge indicators' McNemar p-value.
+paired edge indicators' McNemar p-value, and for every configuration how many tosses end
+in a different final state (so that a tolerance that had no effect would show).
 
-    NUMBA_NUM_THREADS=1 python scripts/contact_sensitivity.py --json
+    python scripts/contact_sensitivity.py --json
+
+The outcomes do not depend on the thread count (each toss runs alone on its own state).
 """
 
 import argparse
@@ -33,6 +36,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     from coin_env.physics import Coin, Numerics, run_batch
     from coin_env.physics.codes import EDGE
+    base_tol = Numerics().contact_tol
     rows = []
     for c in _configs(args.tosses, args.high_tosses):
         coin = Coin(c["beta"], c["gamma"])
@@ -41,8 +45,9 @@ def main(argv=None):
         moved = run_batch(coin, theta, c["z_drop"], check=False,
                           numerics=Numerics(contact_tol=args.tol))
         ulp = run_batch(coin, np.nextafter(theta, np.inf), c["z_drop"], check=False)
-        row = dict(c, other_tol=args.tol,
+        row = dict(c, contact_tol=base_tol, other_tol=args.tol,
                    differ_tol=int(np.count_nonzero(ref.outcomes != moved.outcomes)),
+                   states_differ=int(np.count_nonzero(np.any(ref.final != moved.final, axis=1))),
                    differ_ulp=int(np.count_nonzero(ref.outcomes != ulp.outcomes)))
         if c["z_drop"] >= 1e3:
             row["mcnemar_tol"] = _mcnemar(ref.outcomes == EDGE, moved.outcomes == EDGE)
@@ -50,7 +55,8 @@ def main(argv=None):
     if args.json:
         print(json.dumps(rows))
         return
-    print(f"outcomes differing: contact_tol 1e-12 against {args.tol:g}, and against theta_d + 1 ulp")
+    print(f"outcomes differing: contact_tol {base_tol:g} against {args.tol:g}, and against "
+          "theta_d + 1 ulp")
     for r in rows:
         extra = f"  McNemar p = {r['mcnemar_tol']['p_value']:.2f}" if "mcnemar_tol" in r else ""
         print(f"beta {r['beta']:.4g} gamma {r['gamma']:g} Z_d {r['z_drop']:g}: "

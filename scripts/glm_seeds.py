@@ -1,6 +1,6 @@
 """The paper's route to the nickel (logistic fit through thick coins) over several seeds.
 
-For each seed: ``coin_env.ms.glm_extrapolation`` (beta in THICK_BETAS, gamma 0.4, Z_d 1e4,
+For each seed: ``coin_env.measured.glm_extrapolation`` (beta in THICK_BETAS, gamma 0.4, Z_d 1e4,
 N tosses per beta), every model's goodness of fit (deviance and Pearson X2 on their d.o.f.) and the
 best converged model's nickel prediction, with the quasi-binomial interval when the fit fails its
 test. The summary states what holds across the seeds: the spread of the best prediction and
@@ -17,7 +17,6 @@ import sys
 
 import numpy as np
 
-from coin_env import experiments as ex
 from coin_env import measured as ms
 
 

@@ -2,10 +2,11 @@
 
 Runs the nickel batch (``run_batch``, as ``kernel_ab.py``) under ``perf record``
 (software clock ``cpu-clock``, so it works in a VM without hardware counters) attached to
-this process after compilation, and names the samples: numba's JIT code has no symbols
-for perf, so the script writes perf's map file ``/tmp/perf-<pid>.map`` from the
-addresses of every compiled function and copies the functions' machine code, which
-``objdump`` disassembles to put the samples on instructions. Numba inlines most of the
+this process after compilation, and names the samples itself: numba's JIT code has no
+symbols for perf, so the script takes the address of every compiled function from numba
+(its extent clamped to the memory mapping it lies in), assigns the sampled instruction
+addresses to those functions, and copies their machine code, which ``objdump``
+disassembles to put the samples on instructions. Numba inlines most of the
 kernel, so a "function" here is what is left as its own symbol: ``lanes._probe`` (the
 vectorised probe), ``lanes._chunk`` (the lanes' scalar resolve, impacts and event
 bookkeeping, with ``kernel.flight_resolve`` inlined), ``kernel._lift_steps``, ...
@@ -18,8 +19,9 @@ so a run costs the kernel's full compilation (about 40 s) before the profile.
     NUMBA_NUM_THREADS=1 python scripts/profile_kernel.py --tosses 300000 --top 8
 
 Prints per-function shares of the kernel's samples and each function's hottest
-instructions (a sample lands on the instruction after a stall or a mispredicted branch);
-``--json`` prints the same as one JSON object.
+instructions (under clock sampling a sample tends to land on the instruction after a
+long-latency one); ``--json`` prints the same as one JSON object. Specialisations of one
+function (numba's literal flags) are told apart by a ``#k`` suffix.
 """
 
 import argparse
@@ -29,6 +31,7 @@ import gc
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -50,8 +53,19 @@ def _demangle(name):
     return ".".join(parts) or name
 
 
+def _mappings():
+    """[(start, end)] of this process's memory mappings (/proc/self/maps)."""
+    out = []
+    with open("/proc/self/maps") as f:
+        for line in f:
+            lo, hi = line.split()[0].split("-")
+            out.append((int(lo, 16), int(hi, 16)))
+    return out
+
+
 def _jit_functions():
-    """(address, size, mangled name) of every compiled function of every loaded dispatcher."""
+    """(address, size, mangled name) of every compiled function of every loaded dispatcher;
+    a function extends to the next one's start or to the end of its memory mapping."""
     import numba
     found = set()
     for obj in gc.get_objects():
@@ -71,8 +85,27 @@ def _jit_functions():
                 if addr:
                     found.add((addr, name))
     rows = sorted(found)
-    ends = [a for a, _ in rows[1:]] + [rows[-1][0] + 4096] if rows else []
-    return [(a, min(e - a, 1 << 20), n) for (a, n), e in zip(rows, ends)]
+    maps = _mappings()
+    out = []
+    for i, (addr, name) in enumerate(rows):
+        end = next((hi for lo, hi in maps if lo <= addr < hi), addr)
+        if i + 1 < len(rows):
+            end = min(end, rows[i + 1][0])
+        if end > addr:
+            out.append((addr, end - addr, name))
+    return out
+
+
+def _labels(names):
+    """Readable names; specialisations sharing one get #1, #2, ... in address order."""
+    base = [_demangle(n) for n in names]
+    count = collections.Counter(base)
+    seen = collections.Counter()
+    out = []
+    for b in base:
+        seen[b] += 1
+        out.append(f"{b}#{seen[b]}" if count[b] > 1 else b)
+    return out
 
 
 def _disassemble(addr, size):
@@ -101,9 +134,27 @@ def main(argv=None):
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     for tool in ("perf", "objdump"):
-        if subprocess.run(["which", tool], capture_output=True).returncode != 0:
+        if shutil.which(tool) is None:
             sys.exit(f"profile_kernel: needs `{tool}` on the PATH")
     work = tempfile.mkdtemp(prefix="coin-profile-")
+    try:
+        report = _profile(args, work)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    if args.json:
+        print(json.dumps(report))
+        return
+    print(f"{report['kernel_samples']} kernel samples of {report['all_samples']} "
+          f"({report['tosses_per_second_under_perf']:.3g} tosses/s under perf; compiled in "
+          f"{report['compile_seconds']:.0f} s)")
+    for fn in report["functions"]:
+        print(f"{100 * fn['share']:5.1f} %  {fn['function']}")
+        for h in fn["hot"]:
+            print(f"          {100 * h['share']:4.1f} %  +{h['offset']:#06x}  {h['instruction']}")
+
+
+def _profile(args, work):
+    """Compile into ``work``, sample the timed batches, and return the report (a dict)."""
     os.environ["NUMBA_CACHE_DIR"] = os.path.join(work, "cache")   # compile: IR for the names
     import numpy as np
     from coin_env.physics import Coin, run_batch
@@ -113,13 +164,12 @@ def main(argv=None):
     run_batch(coin, theta[:64], 1e4, check=False)
     compile_s = time.perf_counter() - t0
     funcs = _jit_functions()
-    with open(f"/tmp/perf-{os.getpid()}.map", "w") as f:
-        for addr, size, name in funcs:
-            f.write(f"{addr:x} {size:x} {name}\n")
     data = os.path.join(work, "perf.data")
     rec = subprocess.Popen(["perf", "record", "-q", "-e", "cpu-clock", "-F", str(args.frequency),
-                            "-p", str(os.getpid()), "-o", data], stderr=subprocess.DEVNULL)
+                            "-p", str(os.getpid()), "-o", data], stderr=subprocess.PIPE, text=True)
     time.sleep(1.0)                                  # let perf attach
+    if rec.poll() is not None:
+        sys.exit(f"profile_kernel: perf record could not attach: {rec.stderr.read().strip()}")
     t0 = time.perf_counter()
     for _ in range(args.repeats):
         run_batch(coin, theta, 1e4, check=False)
@@ -132,12 +182,13 @@ def main(argv=None):
             check=True).stdout.split() if line.strip())
     # the kernel's own functions (not numba's Python wrappers around them)
     kernel = [(a, s, n) for a, s, n in funcs if n.startswith("_ZN8coin_env")]
+    labels = dict(zip((n for _, _, n in kernel), _labels([n for _, _, n in kernel])))
     shares = []
     for addr, size, name in kernel:
         hits = {ip: c for ip, c in ips.items() if addr <= ip < addr + size}
         if hits:
             shares.append((sum(hits.values()), addr, size, name, hits))
-    total = sum(s[0] for s in shares) or 1
+    total = sum(sh[0] for sh in shares)
     report = {"tosses": args.tosses, "repeats": args.repeats, "seed": args.seed,
               "tosses_per_second_under_perf": rate, "compile_seconds": compile_s,
               "kernel_samples": total, "all_samples": sum(ips.values()), "functions": []}
@@ -145,19 +196,10 @@ def main(argv=None):
         code = dict(_disassemble(addr, size))
         hot = sorted(hits.items(), key=lambda kv: -kv[1])[:args.top]
         report["functions"].append({
-            "function": _demangle(name), "share": n / total, "samples": n,
+            "function": labels[name], "share": n / total, "samples": n,
             "hot": [{"offset": ip - addr, "share": c / total, "instruction": code.get(ip, "?")}
                     for ip, c in hot]})
-    os.remove(f"/tmp/perf-{os.getpid()}.map")
-    if args.json:
-        print(json.dumps(report))
-        return
-    print(f"{report['kernel_samples']} kernel samples of {report['all_samples']} "
-          f"({rate:.3g} tosses/s under perf; compiled in {compile_s:.0f} s)")
-    for fn in report["functions"]:
-        print(f"{100 * fn['share']:5.1f} %  {fn['function']}")
-        for h in fn["hot"]:
-            print(f"          {100 * h['share']:4.1f} %  +{h['offset']:#06x}  {h['instruction']}")
+    return report
 
 
 if __name__ == "__main__":

@@ -116,6 +116,27 @@ def test_contact_sensitivity_reports_every_identity_configuration(capsys):
     assert len(rows) == 13
     assert all(0 <= r["differ_tol"] <= r["tosses"] and 0 <= r["differ_ulp"] <= r["tosses"] for r in rows)
     assert [r for r in rows if "mcnemar_tol" in r][0]["z_drop"] == 1e4
-    # low drops: only beta 0.4, gamma 0.8, Z_d 10 moved outcomes (170 in 1e5, docs/speed.md);
-    # at that rate 300 seeded tosses expect 0.5, and 4 or more has Poisson probability 0.2 %
-    assert sum(r["differ_tol"] for r in rows[:12]) <= 3
+    # the other tolerance took effect: the contacts moved, so final states differ in every
+    # configuration (the outcomes mostly do not: docs/speed.md)
+    assert all(r["states_differ"] > 0 for r in rows)
+    assert all(r["differ_tol"] <= r["states_differ"] for r in rows)
+
+
+def test_profile_kernel_names_compiled_functions_without_perf():
+    # profile_kernel.py's naming (perf itself is not needed): every compiled function has an
+    # address range inside one memory mapping, and its demangled name is the Python one
+    from numba import njit
+    prof = _load("profile_kernel.py")
+
+    @njit
+    def _toy_square(x):
+        return x * x
+
+    assert _toy_square(3.0) == 9.0
+    funcs = prof._jit_functions()
+    mine = [(a, s, n) for a, s, n in funcs if prof._demangle(n).endswith("_toy_square")]
+    assert mine, "the toy function was not found"
+    maps = prof._mappings()
+    for addr, size, _ in mine:
+        assert size > 0 and any(lo <= addr and addr + size <= hi for lo, hi in maps)
+    assert prof._labels(["_ZN1a1fB2v1E", "_ZN1a1fB2v2E", "_ZN1a1gE"]) == ["a.f#1", "a.f#2", "a.g"]
