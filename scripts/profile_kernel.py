@@ -69,7 +69,10 @@ def _jit_functions():
     import numba
     found = set()
     for obj in gc.get_objects():
-        if not isinstance(obj, numba.core.registry.CPUDispatcher):
+        try:
+            if not isinstance(obj, numba.core.registry.CPUDispatcher):
+                continue
+        except Exception:            # noqa: BLE001 (e.g. a dead weak proxy among them)
             continue
         for cres in list(obj.overloads.values()):
             lib = cres.library

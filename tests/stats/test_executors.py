@@ -88,7 +88,9 @@ def test_dask_local_cluster_matches_inprocess_bit_for_bit(reference, dask_local)
 
 
 def test_results_come_in_index_order_whatever_the_completion_order(processes):
-    delays = [0.4, 0.0, 0.0, 0.0]
+    # batch 0 sleeps long enough that batch 1 finishes first even on a loaded 2-core CI
+    # machine (0.4 s once lost to a worker's scheduling delay there: batch 1 stamped later)
+    delays = [1.5, 0.0, 0.0, 0.0]
     got = list(processes.map(_sleep_then_stamp, [(i, d) for i, d in enumerate(delays)]))
     assert [i for i, _ in got] == [0, 1, 2, 3]
     assert got[1][1] < got[0][1]          # batch 1 finished first, was still yielded second
