@@ -92,8 +92,10 @@ def sincos(x):
 def corner_lifts(d2, jerk, eps2):
     """A corner touching the floor leaves it: its free acceleration d2 = -1 + Z_c omega^2
     exceeds eps2, or d2 is within eps2 of 0 and its jerk is positive. The one rule of
-    the flight search (kernel._flight) and of sliding with friction (friction._lifting)."""
-    return d2 > eps2 or (d2 >= -eps2 and jerk > 0.0)
+    the flight search (kernel._corner_rules), of sliding with friction (friction._lifting)
+    and of the disc's contact search. Written without short-circuits (``|``, ``&`` on the
+    comparisons), so the vectorised flight probe can use it as it is."""
+    return (d2 > eps2) | ((d2 >= -eps2) & (jerk > 0.0))
 
 
 @njit(cache=True)

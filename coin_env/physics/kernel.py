@@ -24,8 +24,8 @@ from numba import literally, njit, prange
 from .codes import (BUDGET, EDGE, FIXED, FLIGHT, HEADS, IMPACT, LAUNCH, NOT_FIXED, SLIDE_START,
                     SLIDING, TAILS, TRUNCATED)
 from .friction import entry_impulse, friction_impulse, glide, slide_friction, tangential_impulse
-from .flight import (advance, corner_geometry, corner_signs, drop_to_unit_height, lift_window,
-                     next_root, next_root_select, reduce_angle, sincos)
+from .flight import (advance, corner_geometry, corner_lifts, corner_signs, drop_to_unit_height,
+                     lift_window, next_root, next_root_select, reduce_angle, sincos)
 from .impact import apply_impulse, energy, restitution, settled, slide, two_point_impulse
 from .params import (CUSP_SIMULTANEOUS, C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, N_COUNTERS,
                      N_STATE, N_STATE_FRICTION, P_BETA, P_CONTACT_TOL, P_COSB, P_K2, P_MAX_ITER,
@@ -93,7 +93,7 @@ def _corner_rules(a, u, y, z, om, om2, eps2, curv, vrest, tol):
     near = a <= _NEAR
     d2 = -1.0 + (z - a) * om2                               # f2 of the free corner
     jerk = -y * om * om2
-    lifting = (d2 > eps2) | ((d2 >= -eps2) & (jerk > 0.0))  # flight.corner_lifts
+    lifting = corner_lifts(d2, jerk, eps2)
     contact = near & (a <= tol) & ((u < -vrest) | ((u <= vrest) & (not lifting)))
     lift = near & (not contact) & lifting & (u >= -vrest)
     return contact, lift, next_root_select(a, u, curv)
