@@ -111,7 +111,7 @@ def probe_values(z, v, om, theta, sinb, cosb, vrest, tol):
     lifting (curvature bound eq. 8); t_up = 2(1 - Z)/(V + sqrt(V^2 + 2(Z - 1))), the time
     the rising centre takes to reach Z = 1 (the excursion skip; meaningful only for V > 0
     and V^2 + 2(Z - 1) > 0); the bit masks of the corners in contact and of the lifting
-    ones. Pure arithmetic with selects, no branches: the lane batch evaluates it for all
+    ones whose root is below the step (only their lift windows can change it). Pure arithmetic with selects, no branches: the lane batch evaluates it for all
     lanes in one vectorised loop (``lanes._probe``).
     """
     st, ct = sincos(theta)
@@ -132,6 +132,9 @@ def probe_values(z, v, om, theta, sinb, cosb, vrest, tol):
                min(inf if c2 | l2 else t2, inf if c3 | l3 else t3))
     contact = ((1.0 if c0 else 0.0) + (2.0 if c1 else 0.0)) + ((4.0 if c2 else 0.0)
                                                               + (8.0 if c3 else 0.0))
+    # a lifting corner whose root already reaches the others' step cannot lower it,
+    # whatever its lift window (``_lift_steps``): its bit is left out
+    l0, l1, l2, l3 = l0 & (t0 < step), l1 & (t1 < step), l2 & (t2 < step), l3 & (t3 < step)
     lifts = ((1.0 if l0 else 0.0) + (2.0 if l1 else 0.0)) + ((4.0 if l2 else 0.0)
                                                             + (8.0 if l3 else 0.0))
     rise = v * v + 2.0 * (z - 1.0)
@@ -241,7 +244,9 @@ def _lift_steps(lifts, step, z, v, om, st, ct, sinb, cosb, curv):
 
     ``step`` is the other corners' minimum. A lifting corner whose eq.-(7) root already
     reaches ``step`` cannot lower the minimum whatever its lift window, so its window
-    (two cube roots) is skipped: the minimum is the same number either way.
+    (two cube roots) is skipped: the minimum is the same number either way. The probe
+    leaves such corners out of ``lifts`` already (``probe_values``), so most searches
+    never call this; the test below repeats the rule for the scalar roots.
     """
     om2 = om * om
     w4 = om2 * om2

@@ -24,13 +24,16 @@ TOL = 1e-12
 
 
 def _reference(z, v, om, theta, vrest, tol=TOL, sinb=SINB, cosb=COSB):
-    """(contact mask, lift mask, step): the a4ffff1 loop over corners."""
+    """(contact mask, lift mask, step): the a4ffff1 loop over corners; the lift mask holds
+    the lifting corners whose eq.-(7) root is below the step (the others' windows cannot
+    lower it: ``kernel._lift_steps`` skips them)."""
     st, ct = _sincos(theta)
     om2 = om * om
     eps2 = 1e-12 * (1.0 + om2)
     curv = 0.5 * (1.0 + om * om)
     contact = lift = 0
     step = math.inf
+    lift_roots = {}
     for c in range(4):
         j1, j2 = _signs(c)
         a, y = _geom(z, st, ct, sinb, cosb, j1, j2)
@@ -42,9 +45,12 @@ def _reference(z, v, om, theta, vrest, tol=TOL, sinb=SINB, cosb=COSB):
                 contact |= 1 << c
                 continue
             if lifting and u >= -vrest:
-                lift |= 1 << c
+                lift_roots[c] = _root(a, u, curv)
                 continue
         step = min(step, _root(a, u, curv))
+    for c, t in lift_roots.items():
+        if t < step:        # a lift window that can lower the step (kernel._lift_steps)
+            lift |= 1 << c
     return contact, lift, step
 
 
@@ -103,7 +109,7 @@ def test_masked_rules_scalar_path_equals_vector_path():
     def scalar(z, v, om, theta, vrest, out):
         for i in range(z.size):
             q = kernel.probe_values(z[i], v[i], om[i], theta[i], SINB, COSB, vrest[i], TOL)
-            for j in range(6):
+            for j in range(kernel.N_PROBE):
                 out[j, i] = q[j]
 
     z, v, om, theta, vrest = _near_floor_states(3, 2000)
