@@ -41,10 +41,10 @@ _NEAR = 1e-6
 
 # flight_iter: the search goes on (not an event code, codes.py)
 CONTINUE = -1
-# probe_values' tuple: sin, cos theta, Case-2 step of the free corners, t_up, the bit masks
+# probe_values' tuple: sin, cos theta, Case-2 step of the free corners, the bit masks
 # of the corners in contact and of the lifting corners (floats: bit c = corner c)
-Q_SIN, Q_COS, Q_STEP, Q_TUP, Q_CONTACT, Q_LIFT = range(6)
-N_PROBE = 6
+Q_SIN, Q_COS, Q_STEP, Q_CONTACT, Q_LIFT = range(5)
+N_PROBE = 5
 # event_begin: the event is a flight search (not an event code)
 IN_FLIGHT = -2
 
@@ -108,9 +108,7 @@ def probe_values(z, v, om, theta, sinb, cosb, vrest, tol):
     sin and cos of theta (``flight.sincos``); each corner's contact rules
     (``_corner_rules``; height and lever arm as ``flight.corner_geometry``'s, eqs. 6, 12);
     the Case-2 step, the smallest eq.-(7) root of the corners neither in contact nor
-    lifting (curvature bound eq. 8); t_up = 2(1 - Z)/(V + sqrt(V^2 + 2(Z - 1))), the time
-    the rising centre takes to reach Z = 1 (the excursion skip; meaningful only for V > 0
-    and V^2 + 2(Z - 1) > 0); the bit masks of the corners in contact and of the lifting
+    lifting (curvature bound eq. 8); the bit masks of the corners in contact and of the lifting
     ones whose root is below the step (only their lift windows can change it). Pure arithmetic with selects, no branches: the lane batch evaluates it for all
     lanes in one vectorised loop (``lanes._probe``).
     """
@@ -137,10 +135,7 @@ def probe_values(z, v, om, theta, sinb, cosb, vrest, tol):
     l0, l1, l2, l3 = l0 & (t0 < step), l1 & (t1 < step), l2 & (t2 < step), l3 & (t3 < step)
     lifts = ((1.0 if l0 else 0.0) + (2.0 if l1 else 0.0)) + ((4.0 if l2 else 0.0)
                                                             + (8.0 if l3 else 0.0))
-    rise = v * v + 2.0 * (z - 1.0)
-    den = v + math.sqrt(rise if rise > 0.0 else 0.0)
-    t_up = 2.0 * (1.0 - z) / (den if den > 0.0 else 1.0)
-    return st, ct, step, t_up, contact, lifts
+    return st, ct, step, contact, lifts
 
 
 @njit(cache=True, inline="always")
@@ -174,7 +169,7 @@ def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cus
     if z > 1.0:
         drop_to_unit_height(state)                          # Case 1, eq. (9)
         return CONTINUE
-    st, ct, step, t_up = probe[Q_SIN], probe[Q_COS], probe[Q_STEP], probe[Q_TUP]
+    st, ct, step = probe[Q_SIN], probe[Q_COS], probe[Q_STEP]
     sinb, cosb, k2 = params[P_SINB], params[P_COSB], params[P_K2]
     v, om = state[S_V], state[S_OMEGA]
     contact = int(probe[Q_CONTACT])
@@ -228,11 +223,15 @@ def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cus
         step = _lift_steps(lifts, step, z, v, om, st, ct, sinb, cosb, 0.5 * (1.0 + om * om))
     if v > 0.0:
         rise = v * v + 2.0 * (z - 1.0)
-        if rise > 0.0 and step >= t_up:
-            # the centre rises past Z = 1 before any corner can touch: no contact
-            # until it is back at Z = 1 (Case 1, eq. 9, from below)
-            drop_to_unit_height(state)
-            return CONTINUE
+        if rise > 0.0:
+            # the rising centre reaches Z = 1 at t_up = V - sqrt(rise) (Z <= 1, so
+            # 0 <= t_up < V); step >= t_up is V - step <= sqrt(rise), tested without the root
+            w = v - step
+            if w <= 0.0 or w * w <= rise:
+                # the centre rises past Z = 1 before any corner can touch: no contact
+                # until it is back at Z = 1 (Case 1, eq. 9, from below)
+                drop_to_unit_height(state)
+                return CONTINUE
     advance(state, step)
     return CONTINUE
 

@@ -123,7 +123,7 @@ def _probe(x, sinb, cosb, tol, probe):
 @njit(cache=True, inline="always")
 def _column(p, j):
     """Column j of the probe array as ``kernel.flight_probe``'s tuple."""
-    return (p[0, j], p[1, j], p[2, j], p[3, j], p[4, j], p[5, j])
+    return (p[0, j], p[1, j], p[2, j], p[3, j], p[4, j])
 
 
 @njit(cache=True, _nrt=False, inline="always")
