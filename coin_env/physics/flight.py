@@ -89,13 +89,26 @@ def sincos(x):
 
 
 @njit(cache=True, inline="always")
+def flag(cond):
+    """A condition as the float 1.0 or 0.0. The vectorised flight probe combines its
+    conditions as such flags (and = min, or = max, not = 1 - x): they stay in the vector
+    registers' 64-bit lanes, where booleans get packed and unpacked between comparisons."""
+    return 1.0 if cond else 0.0
+
+
+@njit(cache=True, inline="always")
+def lift_flag(d2, jerk, eps2):
+    """``corner_lifts`` as a ``flag``: 1.0 if the corner leaves the floor, else 0.0."""
+    return max(flag(d2 > eps2), min(flag(d2 >= -eps2), flag(jerk > 0.0)))
+
+
+@njit(cache=True, inline="always")
 def corner_lifts(d2, jerk, eps2):
     """A corner touching the floor leaves it: its free acceleration d2 = -1 + Z_c omega^2
     exceeds eps2, or d2 is within eps2 of 0 and its jerk is positive. The one rule of
-    the flight search (kernel._corner_rules), of sliding with friction (friction._lifting)
-    and of the disc's contact search. Written without short-circuits (``|``, ``&`` on the
-    comparisons), so the vectorised flight probe can use it as it is."""
-    return (d2 > eps2) | ((d2 >= -eps2) & (jerk > 0.0))
+    the flight search (kernel._corner_rules, as ``lift_flag``), of sliding with friction
+    (friction._lifting) and of the disc's contact search."""
+    return lift_flag(d2, jerk, eps2) > 0.0
 
 
 @njit(cache=True)

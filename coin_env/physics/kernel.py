@@ -24,7 +24,7 @@ from numba import literally, njit, prange
 from .codes import (BUDGET, EDGE, FIXED, FLIGHT, HEADS, IMPACT, LAUNCH, NOT_FIXED, SLIDE_START,
                     SLIDING, TAILS, TRUNCATED)
 from .friction import entry_impulse, friction_impulse, glide, slide_friction, tangential_impulse
-from .flight import (advance, corner_geometry, corner_lifts, corner_signs, drop_to_unit_height,
+from .flight import (advance, corner_geometry, corner_signs, drop_to_unit_height, flag, lift_flag,
                      lift_window, next_root, next_root_select, reduce_angle, sincos)
 from .impact import apply_impulse, energy, restitution, settled, slide, two_point_impulse
 from .params import (CUSP_SIMULTANEOUS, C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, N_COUNTERS,
@@ -78,24 +78,25 @@ def flight_begin(state, params, friction=0):
 
 
 @njit(cache=True, inline="always")
-def _corner_rules(a, u, y, z, om, om2, eps2, curv, vrest, tol):
+def _corner_rules(a, u, y, z, om, om2, eps2, curv, vrest, atol):
     """The contact rules of one corner (height a, lever arm y, vertical speed u), without
-    branches: (in contact, lifting off the floor, eq.-(7) root).
+    branches: (in contact, lifting off the floor, eq.-(7) root), the first two as
+    ``flight.flag`` values (1.0 / 0.0).
 
-    In contact: within ``tol`` of the floor (and within 1e-6: ``_NEAR``) and approaching
-    (u < -vrest) or resting (|u| <= vrest) while the floor must push on it (not
-    ``flight.corner_lifts``: free acceleration f2 = -1 + Z_c omega^2 < 0, or f2 ~ 0 and
-    jerk <= 0). Lifting: within 1e-6, not in contact, ``corner_lifts`` and u >= -vrest;
-    its bound is max(root, ``lift_window``), taken by ``_lift_steps``. The root is
-    ``flight.next_root_select``, ``next_root`` operation for operation. These are the
-    float operations of the loop over corners they replaced, so the bits are the same.
+    In contact: within ``atol`` = min(contact_tol, 1e-6: ``_NEAR``) of the floor and
+    approaching (u < -vrest) or resting (|u| <= vrest) while the floor must push on it (not
+    ``flight.corner_lifts``, here as ``lift_flag``: free acceleration f2 = -1 + Z_c
+    omega^2 < 0, or f2 ~ 0 and jerk <= 0). Lifting: within 1e-6, ``corner_lifts`` and u >= -vrest (such a corner is
+    never in contact); its bound is max(root, ``lift_window``), taken by ``_lift_steps``.
+    The root is ``flight.next_root_select``, ``next_root`` operation for operation. These
+    are the float operations and comparisons of the loop over corners they replaced, so
+    the bits are the same.
     """
-    near = a <= _NEAR
     d2 = -1.0 + (z - a) * om2                               # f2 of the free corner
     jerk = -y * om * om2
-    lifting = corner_lifts(d2, jerk, eps2)
-    contact = near & (a <= tol) & ((u < -vrest) | ((u <= vrest) & (not lifting)))
-    lift = near & (not contact) & lifting & (u >= -vrest)
+    lifting = lift_flag(d2, jerk, eps2)
+    contact = min(flag(a <= atol), max(flag(u < -vrest), min(flag(u <= vrest), 1.0 - lifting)))
+    lift = min(min(flag(a <= _NEAR), lifting), flag(u >= -vrest))
     return contact, lift, next_root_select(a, u, curv)
 
 
@@ -116,25 +117,25 @@ def probe_values(z, v, om, theta, sinb, cosb, vrest, tol):
     om2 = om * om
     curv = 0.5 * (1.0 + om2)                                # eq. (8) bound
     eps2 = 1e-12 * (1.0 + om2)
+    atol = min(tol, _NEAR)
     sm = st * cosb - ct * sinb          # sin(theta - beta): corners j2 = -1
     sp = st * cosb + ct * sinb          # sin(theta + beta): corners j2 = +1
     cm = ct * cosb + st * sinb          # cos(theta - beta)
     cp = ct * cosb - st * sinb          # cos(theta + beta)
     # corners 0..3 (flight.corner_signs): height z + j1 sin, lever arm y = j1 cos, U = V + y om
-    c0, l0, t0 = _corner_rules(z - sm, v - cm * om, -cm, z, om, om2, eps2, curv, vrest, tol)
-    c1, l1, t1 = _corner_rules(z - sp, v - cp * om, -cp, z, om, om2, eps2, curv, vrest, tol)
-    c2, l2, t2 = _corner_rules(z + sm, v + cm * om, cm, z, om, om2, eps2, curv, vrest, tol)
-    c3, l3, t3 = _corner_rules(z + sp, v + cp * om, cp, z, om, om2, eps2, curv, vrest, tol)
+    c0, l0, t0 = _corner_rules(z - sm, v - cm * om, -cm, z, om, om2, eps2, curv, vrest, atol)
+    c1, l1, t1 = _corner_rules(z - sp, v - cp * om, -cp, z, om, om2, eps2, curv, vrest, atol)
+    c2, l2, t2 = _corner_rules(z + sm, v + cm * om, cm, z, om, om2, eps2, curv, vrest, atol)
+    c3, l3, t3 = _corner_rules(z + sp, v + cp * om, cp, z, om, om2, eps2, curv, vrest, atol)
     inf = math.inf
-    step = min(min(inf if c0 | l0 else t0, inf if c1 | l1 else t1),
-               min(inf if c2 | l2 else t2, inf if c3 | l3 else t3))
-    contact = ((1.0 if c0 else 0.0) + (2.0 if c1 else 0.0)) + ((4.0 if c2 else 0.0)
-                                                              + (8.0 if c3 else 0.0))
+    step = min(min(inf if max(c0, l0) > 0.0 else t0, inf if max(c1, l1) > 0.0 else t1),
+               min(inf if max(c2, l2) > 0.0 else t2, inf if max(c3, l3) > 0.0 else t3))
+    contact = (c0 + 2.0 * c1) + (4.0 * c2 + 8.0 * c3)
     # a lifting corner whose root already reaches the others' step cannot lower it,
     # whatever its lift window (``_lift_steps``): its bit is left out
-    l0, l1, l2, l3 = l0 & (t0 < step), l1 & (t1 < step), l2 & (t2 < step), l3 & (t3 < step)
-    lifts = ((1.0 if l0 else 0.0) + (2.0 if l1 else 0.0)) + ((4.0 if l2 else 0.0)
-                                                            + (8.0 if l3 else 0.0))
+    l0, l1 = min(l0, flag(t0 < step)), min(l1, flag(t1 < step))
+    l2, l3 = min(l2, flag(t2 < step)), min(l3, flag(t3 < step))
+    lifts = (l0 + 2.0 * l1) + (4.0 * l2 + 8.0 * l3)
     return st, ct, step, contact, lifts
 
 
