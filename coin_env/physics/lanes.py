@@ -59,7 +59,7 @@ def _write(i, res, state, counters, outcomes, counts, final):
     final[i, 4] = state[S_OMEGA]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _to_flight(state, counters, params, max_events, stop, friction, cusp):
     """Run a toss (``kernel.toss``'s loop) until its next flight search begins.
 
