@@ -143,9 +143,18 @@ def search_pass(states, counters, rows, params, vrest, iters, x, probe, events, 
     nothing): the row views ``states[r]`` would otherwise cost an atomic increment
     and decrement each per iteration, which serialise the lanes' memory traffic.
     """
-    n_lanes = rows.shape[0]
-    max_iter = int(params[P_MAX_ITER])
-    for lane in range(n_lanes):
+    probe_pass(states, rows, params, vrest, x, probe)
+    for lane in range(rows.shape[0]):
+        if rows[lane] >= 0:
+            events[lane] = resolve_lane(lane, states, counters, rows, params, vrest, iters,
+                                        probe, law, friction, cusp)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def probe_pass(states, rows, params, vrest, x, probe):
+    """``search_pass``'s first half: the live lanes' (Z, V, omega, theta, u_rest) into
+    ``x`` and their ``kernel.probe_values`` into ``probe`` (``_probe``, vectorised)."""
+    for lane in range(rows.shape[0]):
         r = rows[lane]
         if r >= 0:
             x[0, lane] = states[r, S_Z]
@@ -154,21 +163,23 @@ def search_pass(states, counters, rows, params, vrest, iters, x, probe, events, 
             x[3, lane] = states[r, S_THETA]
             x[4, lane] = vrest[lane]
     _probe(x, params[P_SINB], params[P_COSB], params[P_CONTACT_TOL], probe)
-    for lane in range(n_lanes):
-        r = rows[lane]
-        if r < 0:
-            continue
-        if iters[lane] < max_iter:
-            iters[lane] += 1
-            events[lane] = flight_resolve(states[r], counters[r], params, vrest[lane],
-                                          _column(probe, lane), law, friction, cusp)
-        else:
-            events[lane] = BUDGET
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def resolve_lane(lane, states, counters, rows, params, vrest, iters, probe, law, friction, cusp):
+    """``search_pass``'s second half for one live lane: ``kernel.flight_resolve`` of its
+    probe column, or BUDGET once its search's ``max_iter`` iterations have run."""
+    if iters[lane] >= int(params[P_MAX_ITER]):
+        return BUDGET
+    iters[lane] += 1
+    r = rows[lane]
+    return flight_resolve(states[r], counters[r], params, vrest[lane], _column(probe, lane),
+                          law, friction, cusp)
 
 
 @njit(cache=True, _nrt=False)
 def _chunk(lo, hi, z, v, theta, omega, params, max_events, outcomes, counts, final, states,
-           counters, index, rows, vrest, iters, x, probe, events, stop, law, friction, cusp):
+           counters, index, rows, vrest, iters, x, probe, stop, law, friction, cusp):
     """Tosses lo..hi-1 as interleaved lanes, lane j on row j of ``states`` (module
     docstring): ``index[j]`` is its toss, ``rows[j]`` = j while it holds one (else -1)."""
     n_lanes = rows.shape[0]
@@ -180,13 +191,16 @@ def _chunk(lo, hi, z, v, theta, omega, params, max_events, outcomes, counts, fin
                       final, states, counters, index, rows, vrest, iters, stop, friction, cusp)
         live += rows[lane] >= 0
     while live > 0:
-        search_pass(states, counters, rows, params, vrest, iters, x, probe, events, law,
-                    friction, cusp)
-        for lane in range(n_lanes):
-            if rows[lane] < 0 or events[lane] == CONTINUE:
+        probe_pass(states, rows, params, vrest, x, probe)
+        for lane in range(n_lanes):                     # search_pass, each event handled at once
+            if rows[lane] < 0:
+                continue
+            event = resolve_lane(lane, states, counters, rows, params, vrest, iters, probe,
+                                 law, friction, cusp)
+            if event == CONTINUE:
                 continue
             state, cnt = states[lane], counters[lane]
-            res = toss_result(events[lane], state, beta)   # BUDGET: TRUNCATED
+            res = toss_result(event, state, beta)   # BUDGET: TRUNCATED
             if res == NOT_FIXED:
                 res = _to_flight(state, cnt, params, max_events, stop, friction, cusp)
                 if res == NOT_FIXED:                    # the next flight search of this toss
@@ -232,10 +246,10 @@ def toss_batch_lanes(z, v, theta, omega, params, max_events, n_lanes, stop, law,
         states = np.empty((n_lanes, n_state))
         counters = np.zeros((n_lanes, N_COUNTERS), np.int64)
         index = np.empty(n_lanes, np.int64)
-        rows, vrest, iters, x, probe, events = lane_scratch(n_lanes)
+        rows, vrest, iters, x, probe, _ = lane_scratch(n_lanes)
         _chunk(ic * CHUNK, min(n, (ic + 1) * CHUNK), z, v, theta, omega, params, max_events,
                outcomes, counts, final, states, counters, index, rows, vrest, iters, x, probe,
-               events, stop, law, friction, cusp)
+               stop, law, friction, cusp)
     return outcomes, counts, final
 
 
