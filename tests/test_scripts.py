@@ -140,3 +140,19 @@ def test_profile_kernel_names_compiled_functions_without_perf():
     for addr, size, _ in mine:
         assert size > 0 and any(lo <= addr and addr + size <= hi for lo, hi in maps)
     assert prof._labels(["_ZN1a1fB2v1E", "_ZN1a1fB2v2E", "_ZN1a1gE"]) == ["a.f#1", "a.f#2", "a.g"]
+
+
+def test_kernel_pairs_loads_the_other_core_beside_this_one(tmp_path):
+    # kernel_pairs.py imports another version's physics core under its own package name, so
+    # both run in one process: the copy's modules are distinct objects with the same
+    # contents (nothing is compiled here), and a directory without the lane kernel is refused
+    from coin_env.physics import lanes, params
+    pairs = _load("kernel_pairs.py")
+    source = Path(__file__).resolve().parents[1]
+    other_lanes, other_params = pairs.load_other(str(source), root=str(tmp_path))
+    assert other_lanes.__name__ == pairs.PACKAGE + ".lanes" and other_lanes is not lanes
+    assert str(tmp_path) in other_lanes.__file__
+    assert other_params.N_PARAMS == params.N_PARAMS and other_params.Coin is not params.Coin
+    assert other_lanes.LANES == lanes.LANES
+    with pytest.raises(SystemExit, match="no lanes.py"):
+        pairs.load_other(str(tmp_path), root=str(tmp_path / "x"))
