@@ -35,17 +35,18 @@ def load_other(source_dir, root=None):
     under ``root`` (one per source, so its numba cache survives between runs)."""
     physics = os.path.join(source_dir, "coin_env", "physics")
     if not os.path.isfile(os.path.join(physics, "lanes.py")):
-        raise SystemExit(f"kernel_pairs: {physics} has no lanes.py (not a checkout of the lane kernel)")
+        raise SystemExit(f"kernel_pairs: {physics} has no lanes.py "
+                         "(not a checkout of the lane kernel)")
     key = hashlib.sha1(os.path.abspath(physics).encode()).hexdigest()[:12]
     root = os.path.join(root or tempfile.gettempdir(), f"coin-edge-pairs-{key}")
     dest = os.path.join(root, PACKAGE)
-    if os.path.isdir(dest):
-        shutil.rmtree(dest)                  # the source may have changed; the cache is rebuilt
-    shutil.copytree(physics, dest, ignore=shutil.ignore_patterns("__pycache__"))
+    # copied over the last copy: the files keep their times, so numba's cache in
+    # dest/__pycache__ is reused while the source is unchanged and rebuilt when it is not
+    shutil.copytree(physics, dest, ignore=shutil.ignore_patterns("__pycache__"), dirs_exist_ok=True)
     sys.path.insert(0, root)
     for name in [m for m in sys.modules if m == PACKAGE or m.startswith(PACKAGE + ".")]:
         del sys.modules[name]
-    return (importlib.import_module(PACKAGE + ".lanes"), importlib.import_module(PACKAGE + ".params"))
+    return importlib.import_module(PACKAGE + ".lanes"), importlib.import_module(PACKAGE + ".params")
 
 
 def _runner(lanes, params, theta, z_drop, n_lanes, beta, gamma):
@@ -54,22 +55,25 @@ def _runner(lanes, params, theta, z_drop, n_lanes, beta, gamma):
     z, zero = np.full(n, float(z_drop)), np.zeros(n)
 
     def run(k):
+        launches = (z[:k], zero[:k], theta[:k], zero[:k], p, 20_000)
         if n_lanes == 0:
-            return lanes.toss_batch_serial(z[:k], zero[:k], theta[:k], zero[:k], p, 20_000, 0, 0, 0, 0)
-        return lanes.toss_batch_lanes(z[:k], zero[:k], theta[:k], zero[:k], p, 20_000, n_lanes, 0, 0, 0, 0)
+            return lanes.toss_batch_serial(*launches, 0, 0, 0, 0)
+        return lanes.toss_batch_lanes(*launches, n_lanes, 0, 0, 0, 0)
     return run
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--against", required=True, metavar="DIR", help="checkout or git archive of the other version")
+    ap.add_argument("--against", required=True, metavar="DIR",
+                    help="checkout or git archive of the other version")
     ap.add_argument("--tosses", type=int, default=100_000)
     ap.add_argument("--pairs", type=int, default=21)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--beta", type=float, default=0.04)
     ap.add_argument("--gamma", type=float, default=0.4)
     ap.add_argument("--z-drop", type=float, default=1e4)
-    ap.add_argument("--lanes", type=int, default=None, help="tosses per thread (default lanes.LANES; 0: per toss)")
+    ap.add_argument("--lanes", type=int, default=None,
+                    help="tosses per thread (default lanes.LANES; 0: the per-toss batch)")
     args = ap.parse_args(argv)
     from coin_env.physics import lanes, params
     other_lanes, other_params = load_other(args.against)
@@ -84,8 +88,9 @@ def main(argv=None):
         compile_s.append(round(time.perf_counter() - t, 2))
     rates = {"this": [], "other": []}
     for i in range(args.pairs):
-        order = (("this", this), ("other", other)) if i % 2 == 0 else (("other", other), ("this", this))
-        for name, run in order:
+        order = ("this", "other") if i % 2 == 0 else ("other", "this")
+        for name in order:
+            run = this if name == "this" else other
             t = time.process_time()
             run(args.tosses)
             rates[name].append(args.tosses / (time.process_time() - t))
@@ -93,9 +98,11 @@ def main(argv=None):
     ratios = np.array(rates["this"]) / np.array(rates["other"])
     print(json.dumps({
         "against": args.against, "lanes": n_lanes, "tosses": args.tosses, "pairs": args.pairs,
-        "this_median": float(np.median(rates["this"])), "other_median": float(np.median(rates["other"])),
+        "this_median": float(np.median(rates["this"])),
+        "other_median": float(np.median(rates["other"])),
         "this_best": max(rates["this"]), "other_best": max(rates["other"]),
-        "ratio_median": float(np.median(ratios)), "ratio_range": [float(ratios.min()), float(ratios.max())],
+        "ratio_median": float(np.median(ratios)),
+        "ratio_range": [float(ratios.min()), float(ratios.max())],
         "identical_outputs": bool(same), "compile_seconds": compile_s}))
 
 

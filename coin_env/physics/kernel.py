@@ -84,13 +84,14 @@ def _corner_rules(a, u, y, z, om, om2, eps2, curv, vrest, atol):
     ``flight.flag`` values (1.0 / 0.0).
 
     In contact: within ``atol`` = min(contact_tol, 1e-6: ``_NEAR``) of the floor and
-    approaching (u < -vrest) or resting (|u| <= vrest) while the floor must push on it (not
-    ``flight.corner_lifts``, here as ``lift_flag``: free acceleration f2 = -1 + Z_c
-    omega^2 < 0, or f2 ~ 0 and jerk <= 0). Lifting: within 1e-6, ``corner_lifts`` and u >= -vrest (such a corner is
-    never in contact); its bound is max(root, ``lift_window``), taken by ``_lift_steps``.
-    The root is ``flight.next_root_select``, ``next_root`` operation for operation. These
-    are the float operations and comparisons of the loop over corners they replaced, so
-    the bits are the same.
+    approaching (u < -vrest) or resting (|u| <= vrest) while the floor must push on it
+    (not ``flight.corner_lifts``, here as ``lift_flag``: free acceleration
+    f2 = -1 + Z_c omega^2 < 0, or f2 ~ 0 and jerk <= 0). Lifting: within 1e-6,
+    ``corner_lifts`` and u >= -vrest (such a corner is never in contact); its bound is
+    max(root, ``lift_window``), taken by ``_lift_steps``. The root is
+    ``flight.next_root_select``, ``next_root`` operation for operation. These are the float
+    operations and comparisons of the loop over corners they replaced, so the bits are the
+    same.
     """
     d2 = -1.0 + (z - a) * om2                               # f2 of the free corner
     jerk = -y * om * om2
@@ -109,9 +110,10 @@ def probe_values(z, v, om, theta, sinb, cosb, vrest, tol):
     sin and cos of theta (``flight.sincos``); each corner's contact rules
     (``_corner_rules``; height and lever arm as ``flight.corner_geometry``'s, eqs. 6, 12);
     the Case-2 step, the smallest eq.-(7) root of the corners neither in contact nor
-    lifting (curvature bound eq. 8); the bit masks of the corners in contact and of the lifting
-    ones whose root is below the step (only their lift windows can change it). Pure arithmetic with selects, no branches: the lane batch evaluates it for all
-    lanes in one vectorised loop (``lanes._probe``).
+    lifting (curvature bound eq. 8); the bit masks of the corners in contact and of the
+    lifting ones whose root is below the step (only their lift windows can change it).
+    Pure arithmetic with selects, no branches: the lane batch evaluates it for all lanes
+    in one vectorised loop (``lanes._probe``).
     """
     st, ct = sincos(theta)
     om2 = om * om
@@ -246,7 +248,7 @@ def _lift_steps(lifts, step, z, v, om, st, ct, sinb, cosb, curv):
     reaches ``step`` cannot lower the minimum whatever its lift window, so its window
     (two cube roots) is skipped: the minimum is the same number either way. The probe
     leaves such corners out of ``lifts`` already (``probe_values``), so most searches
-    never call this; the test below repeats the rule for the scalar roots.
+    never call this; the ``t < step`` test here repeats the rule.
     """
     om2 = om * om
     w4 = om2 * om2
