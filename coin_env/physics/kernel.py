@@ -227,10 +227,11 @@ def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cus
     if v > 0.0:
         rise = v * v + 2.0 * (z - 1.0)
         if rise > 0.0:
-            # the rising centre reaches Z = 1 at t_up = V - sqrt(rise) (Z <= 1, so
-            # 0 <= t_up < V); step >= t_up is V - step <= sqrt(rise), tested without the root
-            w = v - step
-            if w <= 0.0 or w * w <= rise:
+            # the rising centre reaches Z = 1 at t_up, the smaller root of
+            # f(t) = t (t - 2V) + 2(1 - Z) (Z <= 1, so 0 <= t_up < V). step >= t_up is
+            # step >= V or f(step) <= 0, tested without the square root; near t_up the two
+            # terms of f are ~2V t_up, so its rounding is relative to t_up, as t_up's own
+            if step >= v or step * (step - 2.0 * v) + 2.0 * (1.0 - z) <= 0.0:
                 # the centre rises past Z = 1 before any corner can touch: no contact
                 # until it is back at Z = 1 (Case 1, eq. 9, from below)
                 drop_to_unit_height(state)
