@@ -78,20 +78,21 @@ def _near_floor_states(seed, n):
     return z, v, om, theta, vrest
 
 
-def _vector_probe(z, v, om, theta, vrest):
+def _vector_probe(z, v, om, theta, vrest, tol=TOL):
     x = np.ascontiguousarray(np.stack([z, v, om, theta, vrest]))
     out = np.empty((kernel.N_PROBE, z.size))
-    lanes._probe(x, SINB, COSB, TOL, out)
+    lanes._probe(x, SINB, COSB, tol, out)
     return out
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_masked_rules_equal_the_corner_loop(seed):
+@pytest.mark.parametrize("seed, tol", [(0, TOL), (1, TOL), (2, 1e-4)])
+def test_masked_rules_equal_the_corner_loop(seed, tol):
+    # tol 1e-4 > 1e-6: then 1e-6 (kernel._NEAR) bounds the contacts, not the tolerance
     z, v, om, theta, vrest = _near_floor_states(seed, 4000)
-    got = _vector_probe(z, v, om, theta, vrest)              # the vectorised loop (AVX2)
+    got = _vector_probe(z, v, om, theta, vrest, tol)         # the vectorised loop (AVX2)
     n_contact = n_lift = 0
     for i in range(z.size):
-        contact, lift, step = _reference(z[i], v[i], om[i], theta[i], vrest[i])
+        contact, lift, step = _reference(z[i], v[i], om[i], theta[i], vrest[i], tol)
         assert int(got[kernel.Q_CONTACT, i]) == contact, i
         assert int(got[kernel.Q_LIFT, i]) == lift, i
         assert np.float64(got[kernel.Q_STEP, i]).tobytes() == np.float64(step).tobytes(), i
