@@ -7,6 +7,7 @@ height a = Z + j1 sin(theta + j2 beta) (eq. 6) and lever arm y = j1 cos(theta + 
 
 import math
 
+import numpy as np
 from numba import njit
 
 from .params import S_OMEGA, S_T, S_THETA, S_TURNS, S_V, S_Z
@@ -54,6 +55,14 @@ def next_root_select(a, b, c):
     return (2.0 * a if neg else b + d) / (d - b if neg else 2.0 * c)
 
 
+@njit(cache=True, inline="always")
+def flag(cond):
+    """A condition as the float 1.0 or 0.0. The vectorised flight probe combines its
+    conditions as such flags (and = min, or = max, not = 1 - x): they stay in the vector
+    registers' 64-bit lanes, where booleans get packed and unpacked between comparisons."""
+    return 1.0 if cond else 0.0
+
+
 # fdlibm's minimax polynomials for sin and cos on [-pi/4, pi/4] (__kernel_sin, __kernel_cos)
 _S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
 _S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
@@ -72,7 +81,7 @@ def sincos(x):
     product for q <= 4) and fdlibm's polynomials, evaluated by Estrin's scheme (short
     dependency chains); agrees with libm's sin and cos to 2.2e-16 absolute.
     """
-    q = math.floor(x * _TWO_OVER_PI + 0.5)
+    q = np.floor(x * _TWO_OVER_PI + 0.5)   # a float (math.floor gives an int in numba)
     r = (x - q * _PIO2_HI) - q * _PIO2_LO
     r2 = r * r
     r4 = r2 * r2
@@ -81,19 +90,15 @@ def sincos(x):
     pc = (_C1 + r2 * _C2) + r4 * (_C3 + r2 * _C4) + r8 * (_C5 + r2 * _C6)
     s = r + r * r2 * ps
     c = 1.0 - 0.5 * r2 + r4 * pc
-    k = int(q)                          # quadrant, selected without branches:
-    odd = (k & 1) != 0                  # k = 0: (s, c), 1: (c, -s), 2: (-s, -c), 3: (-c, s)
-    sin_x = (c if odd else s) * (-1.0 if (k & 2) != 0 else 1.0)
-    cos_x = (s if odd else c) * (-1.0 if ((k + 1) & 2) != 0 else 1.0)
+    # quadrant q (0..4; 4 is 0), selected without branches and without converting q to an
+    # integer (AVX2 has no vector double -> int64): q = 0: (s, c), 1: (c, -s), 2: (-s, -c),
+    # 3: (-c, s); the comparisons as ``flag`` floats, the signs as exact factors +-1
+    odd = max(flag(q == 1.0), flag(q == 3.0))
+    sin_neg = min(flag(q >= 2.0), flag(q <= 3.0))
+    cos_neg = min(flag(q >= 1.0), flag(q <= 2.0))
+    sin_x = (c if odd > 0.0 else s) * (1.0 - 2.0 * sin_neg)
+    cos_x = (s if odd > 0.0 else c) * (1.0 - 2.0 * cos_neg)
     return sin_x, cos_x
-
-
-@njit(cache=True, inline="always")
-def flag(cond):
-    """A condition as the float 1.0 or 0.0. The vectorised flight probe combines its
-    conditions as such flags (and = min, or = max, not = 1 - x): they stay in the vector
-    registers' 64-bit lanes, where booleans get packed and unpacked between comparisons."""
-    return 1.0 if cond else 0.0
 
 
 @njit(cache=True, inline="always")
