@@ -156,7 +156,7 @@ def reduce_angle(state):
     """Reduce theta to [0, 2 pi), counting whole turns separately."""
     th = state[S_THETA]
     if th >= TWO_PI or th < 0.0:
-        n = math.floor(th * _INV_TWO_PI)   # off by one at most next to a multiple: fixed below
+        n = np.floor(th * _INV_TWO_PI)     # off by one at most next to a multiple: fixed below
         th -= n * TWO_PI
         if th >= TWO_PI:
             th -= TWO_PI

@@ -175,13 +175,13 @@ def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cus
     st, ct, step = probe[Q_SIN], probe[Q_COS], probe[Q_STEP]
     sinb, cosb, k2 = params[P_SINB], params[P_COSB], params[P_K2]
     v, om = state[S_V], state[S_OMEGA]
-    contact = int(probe[Q_CONTACT])
     hit = -1
     hit_u = 0.0
     hit_y = 0.0
     rest1 = -1                                          # friction: resting corners
     rest2 = -1
-    if contact:
+    if probe[Q_CONTACT] > 0.0:                          # the mask tested as a float first
+        contact = int(probe[Q_CONTACT])
         for c in range(4):
             if contact & (1 << c):
                 j1, j2 = corner_signs(c)
@@ -221,21 +221,20 @@ def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cus
         state[S_MODE] = SLIDING
         counters[C_SLIDES] += 1
         return SLIDE_START
-    lifts = int(probe[Q_LIFT])
-    if lifts:
-        step = _lift_steps(lifts, step, z, v, om, st, ct, sinb, cosb, 0.5 * (1.0 + om * om))
-    if v > 0.0:
-        rise = v * v + 2.0 * (z - 1.0)
-        if rise > 0.0:
-            # the rising centre reaches Z = 1 at t_up, the smaller root of
-            # f(t) = t (t - 2V) + 2(1 - Z) (Z <= 1, so 0 <= t_up < V). step >= t_up is
-            # step >= V or f(step) <= 0, tested without the square root; near t_up the two
-            # terms of f are ~2V t_up, so its rounding is relative to t_up, as t_up's own
-            if step >= v or step * (step - 2.0 * v) + 2.0 * (1.0 - z) <= 0.0:
-                # the centre rises past Z = 1 before any corner can touch: no contact
-                # until it is back at Z = 1 (Case 1, eq. 9, from below)
-                drop_to_unit_height(state)
-                return CONTINUE
+    if probe[Q_LIFT] > 0.0:
+        step = _lift_steps(int(probe[Q_LIFT]), step, z, v, om, st, ct, sinb, cosb, 0.5 * (1.0 + om * om))
+    # The rising centre (V > 0, apex V^2 + 2(Z - 1) > 0 above Z = 1) reaches Z = 1 at t_up,
+    # the smaller root of f(t) = t (t - 2V) + 2(1 - Z) (Z <= 1, so 0 <= t_up < V).
+    # step >= t_up is step >= V or f(step) <= 0, tested without the square root; near t_up
+    # the two terms of f are ~2V t_up, so its rounding is relative to t_up, as t_up's own.
+    # The conditions are combined without short-circuits: one branch, rarely taken, where
+    # the sign of V alone would be a branch the lanes' random order mispredicts.
+    if ((v > 0.0) & (v * v + 2.0 * (z - 1.0) > 0.0)
+            & ((step >= v) | (step * (step - 2.0 * v) + 2.0 * (1.0 - z) <= 0.0))):
+        # the centre rises past Z = 1 before any corner can touch: no contact
+        # until it is back at Z = 1 (Case 1, eq. 9, from below)
+        drop_to_unit_height(state)
+        return CONTINUE
     advance(state, step)
     return CONTINUE
 
