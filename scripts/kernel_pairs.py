@@ -73,14 +73,16 @@ def main(argv=None):
     ap.add_argument("--gamma", type=float, default=0.4)
     ap.add_argument("--z-drop", type=float, default=1e4)
     ap.add_argument("--lanes", type=int, default=None,
-                    help="tosses per thread (default lanes.LANES; 0: the per-toss batch)")
+                    help="tosses per thread (default: each version's own lanes.LANES; 0: the "
+                         "per-toss batch)")
     args = ap.parse_args(argv)
     from coin_env.physics import lanes, params
     other_lanes, other_params = load_other(args.against)
     n_lanes = lanes.LANES if args.lanes is None else args.lanes
+    n_other = other_lanes.LANES if args.lanes is None else args.lanes
     theta = np.random.default_rng(args.seed).uniform(0.0, 2.0 * np.pi, args.tosses)
     this = _runner(lanes, params, theta, args.z_drop, n_lanes, args.beta, args.gamma)
-    other = _runner(other_lanes, other_params, theta, args.z_drop, n_lanes, args.beta, args.gamma)
+    other = _runner(other_lanes, other_params, theta, args.z_drop, n_other, args.beta, args.gamma)
     compile_s = []
     for run in (this, other):
         t = time.perf_counter()
@@ -97,7 +99,7 @@ def main(argv=None):
     same = all(a.tobytes() == b.tobytes() for a, b in zip(this(args.tosses), other(args.tosses)))
     ratios = np.array(rates["this"]) / np.array(rates["other"])
     print(json.dumps({
-        "against": args.against, "lanes": n_lanes, "tosses": args.tosses, "pairs": args.pairs,
+        "against": args.against, "lanes": [n_lanes, n_other], "tosses": args.tosses, "pairs": args.pairs,
         "this_median": float(np.median(rates["this"])),
         "other_median": float(np.median(rates["other"])),
         "this_best": max(rates["this"]), "other_best": max(rates["other"]),

@@ -7,9 +7,10 @@ symbols for perf, so the script takes the address of every compiled function fro
 (its extent clamped to the memory mapping it lies in), assigns the sampled instruction
 addresses to those functions, and copies their machine code, which ``objdump``
 disassembles to put the samples on instructions. Numba inlines most of the
-kernel, so a "function" here is what is left as its own symbol: ``lanes._probe`` (the
-vectorised probe), ``lanes._chunk`` (the lanes' scalar resolve, impacts and event
-bookkeeping, with ``kernel.flight_resolve`` inlined), ``kernel._lift_steps``, ...
+kernel, so a "function" here is what is left as its own symbol: ``columns._pass`` (the
+vectorised search pass: probe and flight), ``lanes._chunk`` (the lanes' scalar resolve,
+impacts and event bookkeeping, with ``kernel.flight_resolve`` inlined),
+``kernel._lift_steps``, ...
 
 Needs ``perf`` and ``objdump`` (binutils) on the PATH and permission to profile this
 process (``perf_event_paranoid`` <= 2 for one's own processes). Compiles into a fresh

@@ -152,31 +152,45 @@ def lift_window(b, d2, d3, w4):
 
 
 @njit(cache=True, inline="always")
+def reduced(th, turns):
+    """(theta, turns) with theta reduced to [0, 2 pi) and its whole turns added to turns.
+
+    Without branches (the lanes' vectorised flight runs it for every lane): the reduction
+    is computed always and kept, by selects, only for an angle outside the range, so an
+    angle inside it is returned as it was, bit for bit (and turns + 0.0: turns are whole
+    numbers from 0.0, never -0.0).
+    """
+    n = np.floor(th * _INV_TWO_PI)      # off by one at most next to a multiple: fixed below
+    r = th - n * TWO_PI
+    hi = r >= TWO_PI
+    r = r - TWO_PI if hi else r
+    n = n + 1.0 if hi else n
+    lo = r < 0.0
+    r = r + TWO_PI if lo else r
+    n = n - 1.0 if lo else n
+    out = max(flag(th >= TWO_PI), flag(th < 0.0))
+    return (r if out > 0.0 else th), turns + (n if out > 0.0 else 0.0)
+
+
+@njit(cache=True, inline="always")
 def reduce_angle(state):
-    """Reduce theta to [0, 2 pi), counting whole turns separately."""
-    th = state[S_THETA]
-    if th >= TWO_PI or th < 0.0:
-        n = np.floor(th * _INV_TWO_PI)     # off by one at most next to a multiple: fixed below
-        th -= n * TWO_PI
-        if th >= TWO_PI:
-            th -= TWO_PI
-            n += 1.0
-        elif th < 0.0:
-            th += TWO_PI
-            n -= 1.0
-        state[S_THETA] = th
-        state[S_TURNS] += n
+    """Reduce theta to [0, 2 pi), counting whole turns separately (``reduced``)."""
+    state[S_THETA], state[S_TURNS] = reduced(state[S_THETA], state[S_TURNS])
+
+
+@njit(cache=True, inline="always")
+def flown(t_now, z, v, th, om, turns, t):
+    """(t, Z, V, theta, turns) after free flight over time t, eqs. (3)-(5) (``advance``)."""
+    th, turns = reduced(th + om * t, turns)
+    return t_now + t, z + t * (v - 0.5 * t), v - t, th, turns
 
 
 @njit(cache=True, inline="always")
 def advance(state, t):
-    """Free flight over time t, eqs. (3)-(5)."""
-    v = state[S_V]
-    state[S_Z] += t * (v - 0.5 * t)
-    state[S_V] = v - t
-    state[S_THETA] += state[S_OMEGA] * t
-    state[S_T] += t
-    reduce_angle(state)
+    """Free flight over time t, eqs. (3)-(5) (``flown``)."""
+    (state[S_T], state[S_Z], state[S_V], state[S_THETA],
+     state[S_TURNS]) = flown(state[S_T], state[S_Z], state[S_V], state[S_THETA],
+                              state[S_OMEGA], state[S_TURNS], t)
 
 
 @njit(cache=True, inline="always")

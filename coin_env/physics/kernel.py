@@ -18,8 +18,7 @@ paper) is ``toss_batch_fx`` with every flag 0.
 
 import math
 
-import numpy as np
-from numba import literally, njit, prange
+from numba import literally, njit
 
 from .codes import (BUDGET, EDGE, FIXED, FLIGHT, HEADS, IMPACT, LAUNCH, NOT_FIXED, SLIDE_START,
                     SLIDING, TAILS, TRUNCATED)
@@ -27,10 +26,10 @@ from .friction import entry_impulse, friction_impulse, glide, slide_friction, ta
 from .flight import (advance, corner_geometry, corner_signs, drop_to_unit_height, flag, lift_flag,
                      lift_window, next_root, next_root_select, reduce_angle, sincos)
 from .impact import apply_impulse, energy, restitution, settled, slide, two_point_impulse
-from .params import (CUSP_SIMULTANEOUS, C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, N_COUNTERS,
-                     N_STATE, N_STATE_FRICTION, P_BETA, P_CONTACT_TOL, P_COSB, P_K2, P_MAX_ITER,
-                     P_MU, P_SINB, P_SLIDE_TOL, S_CORNER, S_MODE, S_OMEGA, S_T, S_THETA, S_TURNS,
-                     S_V, S_VX, S_Z, STOP_FIRST_IMPACT, STOP_REST)
+from .params import (CUSP_SIMULTANEOUS, C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, P_BETA,
+                     P_CONTACT_TOL, P_COSB, P_K2, P_MAX_ITER, P_MU, P_SINB, P_SLIDE_TOL, S_CORNER,
+                     S_MODE, S_OMEGA, S_T, S_THETA, S_TURNS, S_V, S_VX, S_Z, STOP_FIRST_IMPACT,
+                     STOP_REST)
 
 # trace columns
 L_T, L_Z, L_V, L_THETA, L_OMEGA, L_EVENT, L_CORNER, L_ENERGY = range(8)
@@ -113,7 +112,7 @@ def probe_values(z, v, om, theta, sinb, cosb, vrest, tol):
     lifting (curvature bound eq. 8); the bit masks of the corners in contact and of the
     lifting ones whose root is below the step (only their lift windows can change it).
     Pure arithmetic with selects, no branches: the lane batch evaluates it for all lanes
-    in one vectorised loop (``lanes._probe``).
+    in one vectorised loop (``columns.search_pass``).
     """
     st, ct = sincos(theta)
     om2 = om * om
@@ -223,20 +222,28 @@ def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cus
         return SLIDE_START
     if probe[Q_LIFT] > 0.0:
         step = _lift_steps(int(probe[Q_LIFT]), step, z, v, om, st, ct, sinb, cosb, 0.5 * (1.0 + om * om))
-    # The rising centre (V > 0, apex V^2 + 2(Z - 1) > 0 above Z = 1) reaches Z = 1 at t_up,
-    # the smaller root of f(t) = t (t - 2V) + 2(1 - Z) (Z <= 1, so 0 <= t_up < V).
-    # step >= t_up is step >= V or f(step) <= 0, tested without the square root; near t_up
-    # the two terms of f are ~2V t_up, so its rounding is relative to t_up, as t_up's own.
-    # The conditions are combined without short-circuits: one branch, rarely taken, where
-    # the sign of V alone would be a branch the lanes' random order mispredicts.
-    if ((v > 0.0) & (v * v + 2.0 * (z - 1.0) > 0.0)
-            & ((step >= v) | (step * (step - 2.0 * v) + 2.0 * (1.0 - z) <= 0.0))):
+    if rises_past_unit(z, v, step):
         # the centre rises past Z = 1 before any corner can touch: no contact
         # until it is back at Z = 1 (Case 1, eq. 9, from below)
         drop_to_unit_height(state)
         return CONTINUE
     advance(state, step)
     return CONTINUE
+
+
+@njit(cache=True, inline="always")
+def rises_past_unit(z, v, step):
+    """The excursion test: the rising centre passes Z = 1 within ``step`` (Z <= 1).
+
+    It rises (V > 0) to an apex above 1 (V^2 + 2(Z - 1) > 0) and reaches Z = 1 at t_up,
+    the smaller root of f(t) = t (t - 2V) + 2(1 - Z) (0 <= t_up < V). step >= t_up is
+    step >= V or f(step) <= 0, tested without the square root; near t_up the two terms of
+    f are ~2V t_up, so its rounding is relative to t_up, as t_up's own. The conditions are
+    combined without short-circuits (one branch where the sign of V alone would be one the
+    lanes' order mispredicts; the lanes' vectorised flight evaluates it as it is).
+    """
+    return ((v > 0.0) & (v * v + 2.0 * (z - 1.0) > 0.0)
+            & ((step >= v) | (step * (step - 2.0 * v) + 2.0 * (1.0 - z) <= 0.0)))
 
 
 @njit(cache=True)
@@ -443,4 +450,4 @@ def toss_fx(state, counters, params, max_events, log, stop, law, friction, cusp)
 
 
 # The batch entry points run the tosses as interleaved lanes (lanes.py); re-exported here.
-from .lanes import toss_batch, toss_batch_fx  # noqa: E402  (lanes.py imports this module)
+from .lanes import toss_batch, toss_batch_fx  # noqa: E402,F401  (lanes.py imports this module)

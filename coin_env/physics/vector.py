@@ -4,7 +4,7 @@
 (n, N_COUNTERS) counter array) by one event, ``kernel.next_event``'s -- the function
 ``kernel.toss`` loops over, so there is still one physics: ``next_event`` is
 ``kernel.event_begin`` and, in flight, the search ``flight_begin`` + ``flight_iter``,
-which runs here for ``lanes.LANES`` rows interleaved (``lanes.search_pass``). It
+which runs here for ``columns.LANES`` rows interleaved (``columns.search_pass``). It
 classifies a toss whose episode ended with ``kernel.toss``'s rules: event FIXED (the stop rule) gives the
 outcome of theta (``kernel.outcome``); event BUDGET, or ``max_events`` events used with
 the outcome not fixed, gives TRUNCATED. An ended toss restarts at once from its next
@@ -27,13 +27,15 @@ threads, for small batches where starting the thread pool costs more than it sav
 
 import math
 
+import numpy as np
 from numba import literally, njit, prange
 
 from .codes import BUDGET, FIXED, LAUNCH, NOT_FIXED, TRUNCATED
 from .impact import energy
 from .kernel import (CONTINUE, IN_FLIGHT, event_begin, flight_begin, init_state, is_fixed,
                      next_event, outcome)
-from .lanes import LANES, lane_scratch, search_pass
+from .columns import (LANES, begin_search, end_search, needs_resolve, new_columns, resolve,
+                      search_pass)
 from .params import (C_EVENTS, C_IMPACTS, C_LIFTOFFS, C_SLIDES, N_STATE, P_BETA, P_K2, S_OMEGA,
                      S_T, S_THETA, S_TURNS, S_V, S_VX, S_Z)
 
@@ -106,51 +108,53 @@ def _finish_row(i, event, states, counters, params, max_events, launches, draws,
 
 @njit(cache=True)
 def _take_row(lane, nxt, hi, states, counters, params, max_events, launches, draws, pos, obs,
-              info, final_obs, final_info, codes, rows, vrest, iters, stop, friction, cusp):
+              info, final_obs, final_info, codes, rows, col, stop, friction, cusp):
     """Start the next rows' events (``kernel.event_begin``) until one needs a flight search,
-    which ``lane`` takes (rows[lane] = its row, or -1 when the rows are used up); the
-    other rows are finished at once. Returns the next unused row."""
+    which ``lane`` takes in the columns ``col`` (rows[lane] = its row, or -1 when the rows
+    are used up); the other rows are finished at once. Returns the next unused row."""
     while nxt < hi:
         i = nxt
         nxt += 1
         event = event_begin(states[i], counters[i], params, stop, friction, cusp)
         if event == IN_FLIGHT:
             rows[lane] = i
-            vrest[lane] = flight_begin(states[i], params, friction)
-            iters[lane] = 0
+            begin_search(col, lane, states[i], flight_begin(states[i], params, friction))
             return nxt
         _finish_row(i, event, states, counters, params, max_events, launches, draws, pos, obs,
                     info, final_obs, final_info, codes, stop, friction)
     rows[lane] = -1
+    end_search(col, lane)
     return nxt
 
 
 @njit(cache=True, _nrt=False)
 def _step_lanes(lo, hi, states, counters, params, max_events, launches, draws, pos, obs, info,
-                final_obs, final_info, codes, rows, vrest, iters, x, probe, events, stop, law,
-                friction, cusp):
-    """Rows lo..hi-1, one event each, with the flight searches interleaved in lanes
-    (``lanes.search_pass``): ``kernel.next_event`` is ``event_begin``, then in flight
-    ``flight_begin`` and ``flight_iter`` until the event, as here."""
+                final_obs, final_info, codes, rows, col, stop, law, friction, cusp):
+    """Rows lo..hi-1, one event each, with the flight searches interleaved in the lanes of
+    the columns ``col`` (``columns.search_pass``; rows[j] is lane j's row):
+    ``kernel.next_event`` is ``event_begin``, then in flight ``flight_begin`` and
+    ``flight_iter`` until the event, as here."""
     nxt = lo
     live = 0
-    for lane in range(rows.shape[0]):
+    for lane in range(LANES):
         nxt = _take_row(lane, nxt, hi, states, counters, params, max_events, launches, draws,
-                        pos, obs, info, final_obs, final_info, codes, rows, vrest, iters, stop,
+                        pos, obs, info, final_obs, final_info, codes, rows, col, stop,
                         friction, cusp)
         live += rows[lane] >= 0
     while live > 0:
-        search_pass(states, counters, rows, params, vrest, iters, x, probe, events, law,
-                    friction, cusp)
-        for lane in range(rows.shape[0]):
-            i = rows[lane]
-            if i < 0 or events[lane] == CONTINUE:
+        search_pass(col, params)
+        for lane in range(LANES):
+            if not needs_resolve(col, lane):
                 continue
-            _finish_row(i, events[lane], states, counters, params, max_events, launches, draws,
+            i = rows[lane]
+            event = resolve(col, lane, states[i], counters[i], params, law, friction, cusp)
+            if event == CONTINUE:
+                continue
+            _finish_row(i, event, states, counters, params, max_events, launches, draws,
                         pos, obs, info, final_obs, final_info, codes, stop, friction)
             nxt = _take_row(lane, nxt, hi, states, counters, params, max_events, launches,
-                            draws, pos, obs, info, final_obs, final_info, codes, rows, vrest,
-                            iters, stop, friction, cusp)
+                            draws, pos, obs, info, final_obs, final_info, codes, rows, col,
+                            stop, friction, cusp)
             live -= rows[lane] < 0
 
 
@@ -158,7 +162,7 @@ def _step_lanes(lo, hi, states, counters, params, max_events, launches, draws, p
 def step_rows(lo, hi, states, counters, params, max_events, launches, draws, pos, obs, info,
               final_obs, final_info, codes, stop, law, friction, cusp):
     """Rows lo..hi-1 of ``step_batch_fx`` (the arguments are described there), their
-    flight searches ``lanes.LANES`` at a time (``_step_lanes``); fewer rows than lanes
+    flight searches ``columns.LANES`` at a time (``_step_lanes``); fewer rows than lanes
     take one ``kernel.next_event`` each (the lanes' set-up costs more than they save:
     2.3 us of a 4.3 us step at one sub-env)."""
     if hi - lo < LANES:
@@ -167,10 +171,9 @@ def step_rows(lo, hi, states, counters, params, max_events, launches, draws, pos
             _finish_row(i, event, states, counters, params, max_events, launches, draws, pos, obs,
                         info, final_obs, final_info, codes, stop, friction)
         return
-    rows, vrest, iters, x, probe, events = lane_scratch(LANES)
+    rows = np.full(LANES, -1, np.int64)
     _step_lanes(lo, hi, states, counters, params, max_events, launches, draws, pos, obs, info,
-                final_obs, final_info, codes, rows, vrest, iters, x, probe, events, stop, law,
-                friction, cusp)
+                final_obs, final_info, codes, rows, new_columns(), stop, law, friction, cusp)
 
 
 @njit(cache=True, parallel=True)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from coin_env.physics import kernel, lanes
+from coin_env.physics import columns, kernel
 from coin_env.physics.flight import (corner_geometry, corner_lifts, corner_signs, next_root,
                                      sincos)
 
@@ -79,9 +79,18 @@ def _near_floor_states(seed, n):
 
 
 def _vector_probe(z, v, om, theta, vrest, tol=TOL):
-    x = np.ascontiguousarray(np.stack([z, v, om, theta, vrest]))
+    # the probe rows of the lanes' vectorised search pass, LANES states at a time
     out = np.empty((kernel.N_PROBE, z.size))
-    lanes._probe(x, SINB, COSB, tol, out)
+    n_lanes = columns.LANES
+    for lo in range(0, z.size, n_lanes):
+        k = min(n_lanes, z.size - lo)
+        col = columns.new_columns()
+        rows = col.reshape(columns.N_ROWS, n_lanes)           # a view of the flat columns
+        for row, values in ((columns.F_Z, z), (columns.F_V, v), (columns.F_OMEGA, om),
+                            (columns.F_THETA, theta), (columns.F_VREST, vrest)):
+            rows[row, :k] = values[lo:lo + k]
+        columns._pass(col, SINB, COSB, tol, 1000.0)
+        out[:, lo:lo + k] = rows[columns.F_PROBE:columns.F_PROBE + kernel.N_PROBE, :k]
     return out
 
 

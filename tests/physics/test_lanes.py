@@ -136,3 +136,56 @@ def test_run_batch_is_the_lane_batch():
     ref = _serial((z, v, theta, om, _params(coin), NUM.max_events), (0, 0, 0, 0))
     assert np.array_equal(res.outcomes, ref[0]) and np.array_equal(res.events, ref[1][:, 4])
     assert np.array_equal(res.final.view(np.uint8), ref[2].view(np.uint8))
+
+
+@pytest.mark.parametrize("n_lanes", [0, lanes.LANES + 1])
+def test_lanes_refuse_a_lane_count_the_columns_do_not_hold(n_lanes):
+    z, v, theta, om = _launches(11, 10, 4.0)
+    with pytest.raises(ValueError, match="n_lanes"):
+        _lanes((z, v, theta, om, _params(Coin(0.23, 0.4)), NUM.max_events), (0, 0, 0, 0),
+               n_lanes)
+
+
+def test_column_searches_equal_kernel_flight_with_their_iteration_counts():
+    # columns.py on its own: LANES mid-toss states searched in the columns give the event,
+    # the state and every counter (C_ITERATIONS too, which the batch does not output) of
+    # kernel._flight; iterations run in the columns reach the counters before the event
+    from coin_env.physics import columns
+    from coin_env.physics.codes import FLIGHT
+    from coin_env.physics.params import C_ITERATIONS, S_MODE
+    params = _params(Coin(0.04, 0.4))
+    rng = np.random.default_rng(12)
+    states, counters = [], []
+    while len(states) < columns.LANES:
+        state, cnt = np.empty(N_STATE), np.zeros(N_COUNTERS, np.int64)
+        kernel.init_state(state, cnt, 30.0, 0.0, rng.uniform(0.0, 2.0 * math.pi), 0.0)
+        for _ in range(len(states) % 4):                     # some after a few impacts
+            kernel.next_event(state, cnt, params)
+        if state[S_MODE] != FLIGHT or kernel.is_fixed(state, cnt, params):
+            continue                                         # a flight search to compare
+        states.append(state)
+        counters.append(cnt)
+    want = []
+    for state, cnt in zip(states, counters):
+        s, c = state.copy(), cnt.copy()
+        event = kernel._flight(s, c, params)
+        want.append((event, s, c))
+    col = columns.new_columns()
+    for lane, state in enumerate(states):
+        columns.begin_search(col, lane, state, kernel.flight_begin(state, params))
+    got = [None] * columns.LANES
+    for _ in range(10_000):
+        if all(g is not None for g in got):
+            break
+        columns.search_pass(col, params)
+        for lane in range(columns.LANES):
+            if got[lane] is None and columns.needs_resolve(col, lane):
+                event = columns.resolve(col, lane, states[lane], counters[lane], params, 0, 0, 0)
+                if event != kernel.CONTINUE:
+                    got[lane] = event
+                    columns.end_search(col, lane)
+    for lane in range(columns.LANES):
+        event, s, c = want[lane]
+        assert got[lane] == event
+        assert states[lane].tobytes() == s.tobytes()
+        assert np.array_equal(counters[lane], c) and c[C_ITERATIONS] > 0

@@ -1,0 +1,162 @@
+"""Flight searches of ``LANES`` tosses at once, their flight state in columns.
+
+The batch kernel (lanes.py) and the passive vector env (vector.py) interleave the flight
+searches of up to ``LANES`` tosses per thread: one toss's search is a chain of iterations,
+each needing the previous one's result (docs/speed.md), so one chain at a time leaves most
+of the core idle. During a search a lane's flight state (t, Z, V, theta, omega, turns),
+its search's u_rest (``kernel.flight_begin``) and iteration count live in the columns of
+one flat array (``new_columns``; row ``F_*``, lane j at ``_at(F_*, j)``). A pass
+(``search_pass``) runs one iteration of every lane in two loops without branches, which
+LLVM vectorises (AVX2: four lanes per instruction):
+
+1. ``kernel.probe_values`` of every lane (sin/cos, the corners' contact rules and eq.-(7)
+   roots, the Case-2 step), into the probe rows;
+2. where ``kernel.flight_resolve`` would only advance the state (Z <= 1, no corner in
+   contact or lifting, no excursion past Z = 1: ``kernel.rises_past_unit``, iterations
+   left), that advance, ``flight.flown`` (the function ``flight.advance`` applies).
+
+The lanes it leaves (``needs_resolve``: a contact, a lifting corner, Case 1, an
+excursion, the budget; about 1 iteration in 3 on the nickel) run ``resolve``: the
+columns into the toss's state, ``kernel.flight_resolve`` with the probe values, and the
+state back. Between searches a lane's toss runs serially on its state (the caller's).
+
+Same results, toss for toss, as ``kernel.toss``: a search's iterations are the same float
+operations on the same values in the same order, whether they run in the columns or in
+``flight_resolve`` (``flown`` is ``advance``'s arithmetic; the selects keep a lane's old
+values where it does not move); only the order in which *different* tosses' operations
+run changes. The iteration counter of a toss (C_ITERATIONS) gets the iterations run in
+the columns when its lane next runs ``resolve``, always before the search's event.
+"""
+
+import numpy as np
+from numba import literal_unroll, njit
+
+from .codes import BUDGET
+from .flight import flag, flown
+from .kernel import (CONTINUE, N_PROBE, Q_CONTACT, Q_LIFT, Q_STEP, flight_resolve,
+                     probe_values, rises_past_unit)
+from .params import (C_ITERATIONS, P_CONTACT_TOL, P_COSB, P_MAX_ITER, P_SINB, S_OMEGA, S_T,
+                     S_THETA, S_TURNS, S_V, S_Z)
+
+LANES = 16         # tosses interleaved per thread (docs/speed.md, the table of K)
+
+# rows of the columns: a lane's flight state, its search's u_rest, its search's iterations,
+# its iterations not yet in its counters, 1.0 while it holds a search; kernel.probe_values
+# (N_PROBE rows); 1.0 if its iteration is left to ``resolve``
+F_T, F_Z, F_V, F_THETA, F_OMEGA, F_TURNS, F_VREST, F_ITERS, F_PENDING, F_LIVE = range(10)
+F_PROBE = 10
+F_NEED = F_PROBE + N_PROBE
+N_ROWS = F_NEED + 1
+_PROBE_ROWS = tuple(range(N_PROBE))
+
+
+@njit(cache=True, inline="always")
+def _at(row, lane):
+    """Index of row ``row``, lane ``lane`` in the columns (N_ROWS rows of LANES).
+
+    One flat array with constant row offsets, so LLVM sees that the rows cannot overlap:
+    with separate arrays, or a run-time row length, its vectorised loop first checks every
+    pair of rows for overlap, about 500 instructions per pass (a 19 % share when measured).
+    """
+    return row * LANES + lane
+
+
+@njit(cache=True)
+def new_columns():
+    """The columns of LANES idle lanes (all zero: an idle lane computes on zeros, harmlessly)."""
+    return np.zeros(N_ROWS * LANES)
+
+
+@njit(cache=True, error_model="numpy")
+def _pass(col, sinb, cosb, tol, max_iter):
+    """``search_pass``'s two vectorised loops (error_model="numpy": a division that cannot
+    raise, which vectorising needs; idle lanes' values are never used)."""
+    for lane in range(LANES):
+        q = probe_values(col[_at(F_Z, lane)], col[_at(F_V, lane)], col[_at(F_OMEGA, lane)],
+                         col[_at(F_THETA, lane)], sinb, cosb, col[_at(F_VREST, lane)], tol)
+        for j in literal_unroll(_PROBE_ROWS):
+            col[_at(F_PROBE + j, lane)] = q[j]
+    for lane in range(LANES):
+        t, z, v, th = col[_at(F_T, lane)], col[_at(F_Z, lane)], col[_at(F_V, lane)], col[_at(F_THETA, lane)]
+        om, turns, iters = col[_at(F_OMEGA, lane)], col[_at(F_TURNS, lane)], col[_at(F_ITERS, lane)]
+        step = col[_at(F_PROBE + Q_STEP, lane)]
+        move = min(min(flag(z <= 1.0), flag(iters < max_iter)),
+                   min(min(flag(col[_at(F_PROBE + Q_CONTACT, lane)] == 0.0),
+                           flag(col[_at(F_PROBE + Q_LIFT, lane)] == 0.0)),
+                       1.0 - flag(rises_past_unit(z, v, step))))
+        t1, z1, v1, th1, turns1 = flown(t, z, v, th, om, turns, step)
+        keep = move > 0.0
+        col[_at(F_T, lane)] = t1 if keep else t
+        col[_at(F_Z, lane)] = z1 if keep else z
+        col[_at(F_V, lane)] = v1 if keep else v
+        col[_at(F_THETA, lane)] = th1 if keep else th
+        col[_at(F_TURNS, lane)] = turns1 if keep else turns
+        col[_at(F_ITERS, lane)] = iters + move
+        col[_at(F_PENDING, lane)] = col[_at(F_PENDING, lane)] + move
+        col[_at(F_NEED, lane)] = col[_at(F_LIVE, lane)] * (1.0 - move)
+
+
+@njit(cache=True, inline="always")
+def search_pass(col, params):
+    """One flight-search iteration of every live lane (module docstring): the lanes that
+    only advance do so in the columns; ``needs_resolve`` tells the others."""
+    _pass(col, params[P_SINB], params[P_COSB], params[P_CONTACT_TOL],
+          float(int(params[P_MAX_ITER])))
+
+
+@njit(cache=True, inline="always")
+def needs_resolve(col, lane):
+    """The lane's iteration of the last ``search_pass`` is left to ``resolve``."""
+    return col[_at(F_NEED, lane)] > 0.0
+
+
+@njit(cache=True, inline="always")
+def begin_search(col, lane, state, vrest):
+    """The lane takes the flight search of ``state`` with u_rest ``vrest``
+    (``kernel.flight_begin``)."""
+    col[_at(F_T, lane)] = state[S_T]
+    col[_at(F_Z, lane)] = state[S_Z]
+    col[_at(F_V, lane)] = state[S_V]
+    col[_at(F_THETA, lane)] = state[S_THETA]
+    col[_at(F_OMEGA, lane)] = state[S_OMEGA]
+    col[_at(F_TURNS, lane)] = state[S_TURNS]
+    col[_at(F_VREST, lane)] = vrest
+    col[_at(F_ITERS, lane)] = 0.0
+    col[_at(F_PENDING, lane)] = 0.0
+    col[_at(F_LIVE, lane)] = 1.0
+
+
+@njit(cache=True, inline="always")
+def end_search(col, lane):
+    """The lane goes idle."""
+    col[_at(F_LIVE, lane)] = 0.0
+    col[_at(F_NEED, lane)] = 0.0
+
+
+@njit(cache=True, inline="always")
+def resolve(col, lane, state, counters, params, law, friction, cusp):
+    """The lane's iteration left by ``search_pass``, on its toss's ``state`` / ``counters``:
+    CONTINUE, the event code, or BUDGET once the search's ``max_iter`` iterations have run
+    without an event (``kernel._flight``'s rule). The state gets the columns' flight state
+    first, and the columns the state after an iteration that goes on."""
+    state[S_T] = col[_at(F_T, lane)]
+    state[S_Z] = col[_at(F_Z, lane)]
+    state[S_V] = col[_at(F_V, lane)]
+    state[S_THETA] = col[_at(F_THETA, lane)]
+    state[S_TURNS] = col[_at(F_TURNS, lane)]
+    counters[C_ITERATIONS] += int(col[_at(F_PENDING, lane)])
+    col[_at(F_PENDING, lane)] = 0.0
+    if col[_at(F_ITERS, lane)] >= float(int(params[P_MAX_ITER])):
+        return BUDGET
+    col[_at(F_ITERS, lane)] += 1.0
+    probe = (col[_at(F_PROBE, lane)], col[_at(F_PROBE + 1, lane)], col[_at(F_PROBE + 2, lane)],
+             col[_at(F_PROBE + 3, lane)], col[_at(F_PROBE + 4, lane)])
+    event = flight_resolve(state, counters, params, col[_at(F_VREST, lane)], probe, law,
+                           friction, cusp)
+    if event == CONTINUE:
+        col[_at(F_T, lane)] = state[S_T]
+        col[_at(F_Z, lane)] = state[S_Z]
+        col[_at(F_V, lane)] = state[S_V]
+        col[_at(F_THETA, lane)] = state[S_THETA]
+        col[_at(F_TURNS, lane)] = state[S_TURNS]
+    return event
