@@ -9,8 +9,9 @@ one flat array (``new_columns``; row ``F_*``, lane j at ``_at(F_*, j)``). A pass
 (``search_pass``) runs one iteration of every lane in two loops without branches, which
 LLVM vectorises (AVX2: four lanes per instruction):
 
-1. ``kernel.probe_values`` of every lane (sin/cos, the corners' contact rules and eq.-(7)
-   roots, the Case-2 step), into the probe rows;
+1. ``kernel.probe_values`` of every lane, into the probe rows: sin/cos of theta in a loop
+   of their own (fewer values live at once, fewer register spills: x1.01-1.03), then
+   ``kernel.probe_corners`` (the corners' contact rules and eq.-(7) roots, the step);
 2. where ``kernel.flight_resolve`` would only advance the state (Z <= 1, no corner in
    contact or lifting, no excursion past Z = 1: ``kernel.rises_past_unit``, iterations
    left), that advance, ``flight.flown`` (the function ``flight.advance`` applies).
@@ -32,9 +33,9 @@ import numpy as np
 from numba import literal_unroll, njit
 
 from .codes import BUDGET
-from .flight import flag, flown
-from .kernel import (CONTINUE, N_PROBE, Q_CONTACT, Q_LIFT, Q_STEP, flight_resolve,
-                     probe_values, rises_past_unit)
+from .flight import flag, flown, sincos
+from .kernel import (CONTINUE, N_PROBE, Q_CONTACT, Q_COS, Q_LIFT, Q_SIN, Q_STEP, flight_resolve,
+                     probe_corners, rises_past_unit)
 from .params import (C_ITERATIONS, P_CONTACT_TOL, P_COSB, P_MAX_ITER, P_SINB, S_OMEGA, S_T,
                      S_THETA, S_TURNS, S_V, S_Z)
 
@@ -72,8 +73,13 @@ def _pass(col, sinb, cosb, tol, max_iter):
     """``search_pass``'s two vectorised loops (error_model="numpy": a division that cannot
     raise, which vectorising needs; idle lanes' values are never used)."""
     for lane in range(LANES):
-        q = probe_values(col[_at(F_Z, lane)], col[_at(F_V, lane)], col[_at(F_OMEGA, lane)],
-                         col[_at(F_THETA, lane)], sinb, cosb, col[_at(F_VREST, lane)], tol)
+        st, ct = sincos(col[_at(F_THETA, lane)])
+        col[_at(F_PROBE + Q_SIN, lane)] = st
+        col[_at(F_PROBE + Q_COS, lane)] = ct
+    for lane in range(LANES):
+        q = probe_corners(col[_at(F_Z, lane)], col[_at(F_V, lane)], col[_at(F_OMEGA, lane)],
+                          col[_at(F_PROBE + Q_SIN, lane)], col[_at(F_PROBE + Q_COS, lane)],
+                          sinb, cosb, col[_at(F_VREST, lane)], tol)
         for j in literal_unroll(_PROBE_ROWS):
             col[_at(F_PROBE + j, lane)] = q[j]
     for lane in range(LANES):

@@ -115,6 +115,12 @@ def probe_values(z, v, om, theta, sinb, cosb, vrest, tol):
     in one vectorised loop (``columns.search_pass``).
     """
     st, ct = sincos(theta)
+    return probe_corners(z, v, om, st, ct, sinb, cosb, vrest, tol)
+
+
+@njit(cache=True, inline="always")
+def probe_corners(z, v, om, st, ct, sinb, cosb, vrest, tol):
+    """``probe_values`` from sin and cos of theta (``st``, ``ct``)."""
     om2 = om * om
     curv = 0.5 * (1.0 + om2)                                # eq. (8) bound
     eps2 = 1e-12 * (1.0 + om2)
