@@ -83,8 +83,9 @@ def _pass(col, sinb, cosb, tol, max_iter):
         for j in literal_unroll(_PROBE_ROWS):
             col[_at(F_PROBE + j, lane)] = q[j]
     for lane in range(LANES):
-        t, z, v, th = col[_at(F_T, lane)], col[_at(F_Z, lane)], col[_at(F_V, lane)], col[_at(F_THETA, lane)]
-        om, turns, iters = col[_at(F_OMEGA, lane)], col[_at(F_TURNS, lane)], col[_at(F_ITERS, lane)]
+        t, z, v = col[_at(F_T, lane)], col[_at(F_Z, lane)], col[_at(F_V, lane)]
+        th, om = col[_at(F_THETA, lane)], col[_at(F_OMEGA, lane)]
+        turns, iters = col[_at(F_TURNS, lane)], col[_at(F_ITERS, lane)]
         step = col[_at(F_PROBE + Q_STEP, lane)]
         move = min(min(flag(z <= 1.0), flag(iters < max_iter)),
                    min(min(flag(col[_at(F_PROBE + Q_CONTACT, lane)] == 0.0),

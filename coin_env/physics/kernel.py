@@ -227,7 +227,8 @@ def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cus
         counters[C_SLIDES] += 1
         return SLIDE_START
     if probe[Q_LIFT] > 0.0:
-        step = _lift_steps(int(probe[Q_LIFT]), step, z, v, om, st, ct, sinb, cosb, 0.5 * (1.0 + om * om))
+        step = _lift_steps(int(probe[Q_LIFT]), step, z, v, om, st, ct, sinb, cosb,
+                           0.5 * (1.0 + om * om))
     if rises_past_unit(z, v, step):
         # the centre rises past Z = 1 before any corner can touch: no contact
         # until it is back at Z = 1 (Case 1, eq. 9, from below)
