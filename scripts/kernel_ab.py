@@ -9,9 +9,9 @@ Run it once per package version, alternating, e.g. (baseline exported with git a
     done
 
 ``--lanes K`` runs ``lanes.toss_batch_lanes`` with K interleaved tosses per thread
-instead of ``run_batch`` (which uses ``lanes.LANES``), and ``--lanes 0`` the per-toss
-batch ``lanes.toss_batch_serial`` (one ``kernel.toss`` per launch): the table of K
-in docs/speed.md. These need a checkout with ``coin_env/physics/lanes.py``.
+(1 to ``columns.LANES`` = 16) instead of ``run_batch`` (which uses 16), and ``--lanes 0``
+the per-toss batch ``lanes.toss_batch_serial`` (one ``kernel.toss`` per launch): the
+table of K in docs/speed.md. These need a checkout with ``coin_env/physics/lanes.py``.
 
 Prints one JSON line: tosses/s (median of --repeats runs on the same seeded launches,
 JIT compile / cache load excluded and reported separately; also per CPU second of the

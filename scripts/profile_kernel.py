@@ -41,7 +41,7 @@ import time
 
 
 def _demangle(name):
-    """coin_env.physics.lanes._probe from numba's Itanium-style mangled name."""
+    """coin_env.physics.columns._pass from numba's Itanium-style mangled name."""
     m = re.match(r"_ZN(.*)", name)
     if not m:
         return name

@@ -6,18 +6,18 @@ each needing the previous one's result (docs/speed.md), so one chain at a time l
 of the core idle. During a search a lane's flight state (t, Z, V, theta, omega, turns),
 its search's u_rest (``kernel.flight_begin``) and iteration count live in the columns of
 one flat array (``new_columns``; row ``F_*``, lane j at ``_at(F_*, j)``). A pass
-(``search_pass``) runs one iteration of every lane in two loops without branches, which
+(``search_pass``) runs one iteration of every lane in three loops without branches, which
 LLVM vectorises (AVX2: four lanes per instruction):
 
 1. ``kernel.probe_values`` of every lane, into the probe rows: sin/cos of theta in a loop
    of their own (fewer values live at once, fewer register spills: x1.01-1.03), then
    ``kernel.probe_corners`` (the corners' contact rules and eq.-(7) roots, the step);
-2. where ``kernel.flight_resolve`` would only advance the state (Z <= 1, no corner in
+2. where ``kernel.flight_resolve`` would only advance the state of a live lane (Z <= 1, no corner in
    contact or lifting, no excursion past Z = 1: ``kernel.rises_past_unit``, iterations
    left), that advance, ``flight.flown`` (the function ``flight.advance`` applies).
 
 The lanes it leaves (``needs_resolve``: a contact, a lifting corner, Case 1, an
-excursion, the budget; about 1 iteration in 3 on the nickel) run ``resolve``: the
+excursion, the budget; about 1 iteration in 4 on the nickel) run ``resolve``: the
 columns into the toss's state, ``kernel.flight_resolve`` with the probe values, and the
 state back. Between searches a lane's toss runs serially on its state (the caller's).
 
@@ -47,6 +47,7 @@ LANES = 16         # tosses interleaved per thread (docs/speed.md, the table of 
 F_T, F_Z, F_V, F_THETA, F_OMEGA, F_TURNS, F_VREST, F_ITERS, F_PENDING, F_LIVE = range(10)
 F_PROBE = 10
 F_NEED = F_PROBE + N_PROBE
+assert (Q_SIN, Q_COS, Q_STEP, Q_CONTACT, Q_LIFT) == tuple(range(N_PROBE))   # resolve's tuple
 N_ROWS = F_NEED + 1
 _PROBE_ROWS = tuple(range(N_PROBE))
 
@@ -64,14 +65,15 @@ def _at(row, lane):
 
 @njit(cache=True)
 def new_columns():
-    """The columns of LANES idle lanes (all zero: an idle lane computes on zeros, harmlessly)."""
+    """The columns of LANES idle lanes (all zero). An idle lane is computed on by the pass
+    (on zeros, or its last search's values) but never moves and is never resolved."""
     return np.zeros(N_ROWS * LANES)
 
 
 @njit(cache=True, error_model="numpy")
 def _pass(col, sinb, cosb, tol, max_iter):
-    """``search_pass``'s two vectorised loops (error_model="numpy": a division that cannot
-    raise, which vectorising needs; idle lanes' values are never used)."""
+    """``search_pass``'s three vectorised loops (error_model="numpy": a division that
+    cannot raise, which vectorising needs; idle lanes' values are never used)."""
     for lane in range(LANES):
         st, ct = sincos(col[_at(F_THETA, lane)])
         col[_at(F_PROBE + Q_SIN, lane)] = st
@@ -87,7 +89,7 @@ def _pass(col, sinb, cosb, tol, max_iter):
         th, om = col[_at(F_THETA, lane)], col[_at(F_OMEGA, lane)]
         turns, iters = col[_at(F_TURNS, lane)], col[_at(F_ITERS, lane)]
         step = col[_at(F_PROBE + Q_STEP, lane)]
-        move = min(min(flag(z <= 1.0), flag(iters < max_iter)),
+        move = min(min(min(flag(z <= 1.0), flag(iters < max_iter)), col[_at(F_LIVE, lane)]),
                    min(min(flag(col[_at(F_PROBE + Q_CONTACT, lane)] == 0.0),
                            flag(col[_at(F_PROBE + Q_LIFT, lane)] == 0.0)),
                        1.0 - flag(rises_past_unit(z, v, step))))
@@ -100,7 +102,7 @@ def _pass(col, sinb, cosb, tol, max_iter):
         col[_at(F_TURNS, lane)] = turns1 if keep else turns
         col[_at(F_ITERS, lane)] = iters + move
         col[_at(F_PENDING, lane)] = col[_at(F_PENDING, lane)] + move
-        col[_at(F_NEED, lane)] = col[_at(F_LIVE, lane)] * (1.0 - move)
+        col[_at(F_NEED, lane)] = col[_at(F_LIVE, lane)] - move
 
 
 @njit(cache=True, inline="always")
@@ -156,8 +158,9 @@ def resolve(col, lane, state, counters, params, law, friction, cusp):
     if col[_at(F_ITERS, lane)] >= float(int(params[P_MAX_ITER])):
         return BUDGET
     col[_at(F_ITERS, lane)] += 1.0
-    probe = (col[_at(F_PROBE, lane)], col[_at(F_PROBE + 1, lane)], col[_at(F_PROBE + 2, lane)],
-             col[_at(F_PROBE + 3, lane)], col[_at(F_PROBE + 4, lane)])
+    probe = (col[_at(F_PROBE + Q_SIN, lane)], col[_at(F_PROBE + Q_COS, lane)],
+             col[_at(F_PROBE + Q_STEP, lane)], col[_at(F_PROBE + Q_CONTACT, lane)],
+             col[_at(F_PROBE + Q_LIFT, lane)])              # kernel.flight_probe's tuple
     event = flight_resolve(state, counters, params, col[_at(F_VREST, lane)], probe, law,
                            friction, cusp)
     if event == CONTINUE:

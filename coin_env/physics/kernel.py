@@ -111,8 +111,8 @@ def probe_values(z, v, om, theta, sinb, cosb, vrest, tol):
     the Case-2 step, the smallest eq.-(7) root of the corners neither in contact nor
     lifting (curvature bound eq. 8); the bit masks of the corners in contact and of the
     lifting ones whose root is below the step (only their lift windows can change it).
-    Pure arithmetic with selects, no branches: the lane batch evaluates it for all lanes
-    in one vectorised loop (``columns.search_pass``).
+    Pure arithmetic with selects, no branches: the lanes evaluate it for 16 tosses at once
+    in vectorised loops (``columns.search_pass``: sin/cos, then ``probe_corners``).
     """
     st, ct = sincos(theta)
     return probe_corners(z, v, om, st, ct, sinb, cosb, vrest, tol)
@@ -342,7 +342,7 @@ def event_begin(state, counters, params, stop=0, friction=0, cusp=0):
     FIXED (the stop rule) leaves the state unchanged; otherwise the event is counted
     and a slide (or, with friction, a stick/slip phase) is run to its event. A coin in
     flight returns IN_FLIGHT: the caller runs the search (``_flight``, or
-    ``flight_begin`` and ``flight_iter`` in the lane batch).
+    ``flight_begin`` and the lanes' ``columns.search_pass`` / ``columns.resolve``).
     """
     if is_fixed(state, counters, params, stop, friction):
         return FIXED

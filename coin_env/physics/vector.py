@@ -4,7 +4,8 @@
 (n, N_COUNTERS) counter array) by one event, ``kernel.next_event``'s -- the function
 ``kernel.toss`` loops over, so there is still one physics: ``next_event`` is
 ``kernel.event_begin`` and, in flight, the search ``flight_begin`` + ``flight_iter``,
-which runs here for ``columns.LANES`` rows interleaved (``columns.search_pass``). It
+which runs here for ``columns.LANES`` rows interleaved (``columns.search_pass`` and
+``columns.resolve``: the same float operations). It
 classifies a toss whose episode ended with ``kernel.toss``'s rules: event FIXED (the stop rule) gives the
 outcome of theta (``kernel.outcome``); event BUDGET, or ``max_events`` events used with
 the outcome not fixed, gives TRUNCATED. An ended toss restarts at once from its next
@@ -133,7 +134,7 @@ def _step_lanes(lo, hi, states, counters, params, max_events, launches, draws, p
     """Rows lo..hi-1, one event each, with the flight searches interleaved in the lanes of
     the columns ``col`` (``columns.search_pass``; rows[j] is lane j's row):
     ``kernel.next_event`` is ``event_begin``, then in flight ``flight_begin`` and
-    ``flight_iter`` until the event, as here."""
+    ``flight_iter`` until the event, which the columns run as their docstring says."""
     nxt = lo
     live = 0
     for lane in range(LANES):

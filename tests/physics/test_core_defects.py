@@ -148,3 +148,11 @@ def test_sincos_agrees_with_libm_on_the_reduced_range():
     x = np.concatenate([np.random.default_rng(0).uniform(0.0, 2.0 * math.pi, 200_000),
                         np.arange(9) * (math.pi / 4), np.nextafter(2.0 * math.pi, 0.0)[None]])
     assert _sincos_error(x) <= 2.3e-16
+
+
+def test_sincos_quadrant_signs_hold_outside_the_reduced_range():
+    # the quadrant is q mod 4 as a float (the vectorised probe has no float -> int64): the
+    # signs must be those of int(q)'s bit tests for any q, not only q = 0..4 (a review found
+    # q = -6 giving both signs flipped); here q = -64..64, where the reduction is still exact
+    x = np.random.default_rng(1).uniform(-100.0, 100.0, 50_000)
+    assert _sincos_error(x) <= 1e-14

@@ -44,7 +44,7 @@ def _assert_same(a, b):
         assert np.array_equal(x.view(np.uint8), y.view(np.uint8))
 
 
-def _check(args, flags, lane_counts=(1, 3, lanes.LANES, 16)):
+def _check(args, flags, lane_counts=(1, 3, 7, lanes.LANES)):
     ref = _serial(args, flags)
     for k in lane_counts:
         _assert_same(_lanes(args, flags, k), ref)
@@ -145,34 +145,40 @@ def test_lanes_refuse_a_lane_count_the_columns_do_not_hold(n_lanes):
         _lanes((z, v, theta, om, _params(Coin(0.23, 0.4)), NUM.max_events), (0, 0, 0, 0),
                n_lanes)
 
-
-def test_column_searches_equal_kernel_flight_with_their_iteration_counts():
+@pytest.mark.parametrize("max_iter, mu", [(2000, 0.0), (3, 0.0), (2000, 0.3)])
+def test_column_searches_equal_kernel_flight_with_their_iteration_counts(max_iter, mu):
     # columns.py on its own: LANES mid-toss states searched in the columns give the event,
     # the state and every counter (C_ITERATIONS too, which the batch does not output) of
-    # kernel._flight; iterations run in the columns reach the counters before the event
+    # kernel._flight; iterations run in the columns reach the counters before the event.
+    # max_iter 3: searches end in BUDGET after iterations counted in the columns; mu 0.3:
+    # the friction specialisation (its state has S_VX)
     from coin_env.physics import columns
-    from coin_env.physics.codes import FLIGHT
-    from coin_env.physics.params import C_ITERATIONS, S_MODE
-    params = _params(Coin(0.04, 0.4))
+    from coin_env.physics.codes import BUDGET, FLIGHT
+    from coin_env.physics.params import C_ITERATIONS, S_MODE, S_VX
+    friction = 1 if mu else 0
+    n_state = N_STATE_FRICTION if friction else N_STATE
+    params = _params(Coin(0.04, 0.4), Numerics(max_iter=max_iter), mu=mu)
     rng = np.random.default_rng(12)
     states, counters = [], []
     while len(states) < columns.LANES:
-        state, cnt = np.empty(N_STATE), np.zeros(N_COUNTERS, np.int64)
+        state, cnt = np.empty(n_state), np.zeros(N_COUNTERS, np.int64)
         kernel.init_state(state, cnt, 30.0, 0.0, rng.uniform(0.0, 2.0 * math.pi), 0.0)
+        if friction:
+            state[S_VX] = 0.0
         for _ in range(len(states) % 4):                     # some after a few impacts
-            kernel.next_event(state, cnt, params)
-        if state[S_MODE] != FLIGHT or kernel.is_fixed(state, cnt, params):
+            kernel.next_event(state, cnt, params, 0, 0, friction, 0)
+        if state[S_MODE] != FLIGHT or kernel.is_fixed(state, cnt, params, 0, friction):
             continue                                         # a flight search to compare
         states.append(state)
         counters.append(cnt)
     want = []
     for state, cnt in zip(states, counters):
         s, c = state.copy(), cnt.copy()
-        event = kernel._flight(s, c, params)
+        event = kernel._flight(s, c, params, 0, friction, 0)
         want.append((event, s, c))
     col = columns.new_columns()
     for lane, state in enumerate(states):
-        columns.begin_search(col, lane, state, kernel.flight_begin(state, params))
+        columns.begin_search(col, lane, state, kernel.flight_begin(state, params, friction))
     got = [None] * columns.LANES
     for _ in range(10_000):
         if all(g is not None for g in got):
@@ -180,7 +186,8 @@ def test_column_searches_equal_kernel_flight_with_their_iteration_counts():
         columns.search_pass(col, params)
         for lane in range(columns.LANES):
             if got[lane] is None and columns.needs_resolve(col, lane):
-                event = columns.resolve(col, lane, states[lane], counters[lane], params, 0, 0, 0)
+                event = columns.resolve(col, lane, states[lane], counters[lane], params, 0,
+                                        friction, 0)
                 if event != kernel.CONTINUE:
                     got[lane] = event
                     columns.end_search(col, lane)
@@ -188,4 +195,7 @@ def test_column_searches_equal_kernel_flight_with_their_iteration_counts():
         event, s, c = want[lane]
         assert got[lane] == event
         assert states[lane].tobytes() == s.tobytes()
-        assert np.array_equal(counters[lane], c) and c[C_ITERATIONS] > 0
+        assert np.array_equal(counters[lane], c)
+    if max_iter == 3:
+        assert sum(e == BUDGET for e, _, _ in want) >= 4      # the budget path was taken
+    assert sum(c[C_ITERATIONS] for _, _, c in want) > 2 * columns.LANES
