@@ -75,7 +75,8 @@ _TWO_OVER_PI = 0.6366197723675814
 
 @njit(cache=True, inline="always")
 def sincos(x):
-    """(sin x, cos x) of a reduced angle 0 <= x < 2 pi from one argument reduction.
+    """(sin x, cos x) of a reduced angle 0 <= x < 2 pi (the domain: -pi/4 <= x < 9 pi/4)
+    from one argument reduction.
 
     Cody-Waite reduction by the nearest multiple q of pi/2 (two-part constant, exact
     product for q <= 4) and fdlibm's polynomials, evaluated by Estrin's scheme (short
@@ -90,15 +91,16 @@ def sincos(x):
     pc = (_C1 + r2 * _C2) + r4 * (_C3 + r2 * _C4) + r8 * (_C5 + r2 * _C6)
     s = r + r * r2 * ps
     c = 1.0 - 0.5 * r2 + r4 * pc
-    # quadrant k = q mod 4, selected without branches and without converting q to an
-    # integer (AVX2 has no vector double -> int64): k = 0: (s, c), 1: (c, -s), 2: (-s, -c),
-    # 3: (-c, s); the comparisons as ``flag`` floats, the signs as exact factors +-1. k is
-    # exact for |q| < 2^53 and equals the low bits of int(q) there, so the signs are those
-    # of int(q)'s bit tests also outside 0 <= x < 2 pi (where the reduction loses accuracy)
-    k = q - 4.0 * np.floor(0.25 * q)
-    odd = max(flag(k == 1.0), flag(k == 3.0))
-    sin_neg = min(flag(k >= 2.0), flag(k <= 3.0))
-    cos_neg = min(flag(k >= 1.0), flag(k <= 2.0))
+    # quadrant q (0..4 on the domain; 4 is 0), selected without branches and without
+    # converting q to an integer (AVX2 has no vector double -> int64): q = 0: (s, c),
+    # 1: (c, -s), 2: (-s, -c), 3: (-c, s); the comparisons as ``flag`` floats, the signs
+    # as exact factors +-1. Outside the domain (-pi/4 <= x < 9 pi/4) the signs would be
+    # wrong; the kernel's angles are reduced (``reduced``, exact for the launch range's
+    # |theta| <= params.THETA_DROP_MAX; tests/physics/test_core_defects.py). q mod 4 as a
+    # float would lift the restriction but measured 6-9 % slower (docs/speed.md)
+    odd = max(flag(q == 1.0), flag(q == 3.0))
+    sin_neg = min(flag(q >= 2.0), flag(q <= 3.0))
+    cos_neg = min(flag(q >= 1.0), flag(q <= 2.0))
     sin_x = (c if odd > 0.0 else s) * (1.0 - 2.0 * sin_neg)
     cos_x = (s if odd > 0.0 else c) * (1.0 - 2.0 * cos_neg)
     return sin_x, cos_x

@@ -150,9 +150,27 @@ def test_sincos_agrees_with_libm_on_the_reduced_range():
     assert _sincos_error(x) <= 2.3e-16
 
 
-def test_sincos_quadrant_signs_hold_outside_the_reduced_range():
-    # the quadrant is q mod 4 as a float (the vectorised probe has no float -> int64): the
-    # signs must be those of int(q)'s bit tests for any q, not only q = 0..4 (a review found
-    # q = -6 giving both signs flipped); here q = -64..64, where the reduction is still exact
-    x = np.random.default_rng(1).uniform(-100.0, 100.0, 50_000)
-    assert _sincos_error(x) <= 1e-14
+def test_sincos_agrees_with_libm_on_its_whole_domain():
+    # -pi/4 <= x < 9 pi/4: the quadrants q = 0..4 (q = 4 is 0), their edges included
+    lo, hi = -math.pi / 4, 9 * math.pi / 4
+    x = np.concatenate([np.random.default_rng(1).uniform(lo, hi, 100_000),
+                        [lo, np.nextafter(hi, 0.0)], np.arange(-1, 10) * (math.pi / 4)])
+    assert _sincos_error(x[(x >= lo) & (x < hi)]) <= 2.3e-16
+
+
+def test_reduced_angles_stay_in_the_sincos_domain_over_the_launch_range():
+    # the probe's sincos is exact only on its domain: every angle the kernel reduces, from
+    # a launch |theta_d| <= THETA_DROP_MAX plus a step's omega t, must land in [0, 2 pi)
+    from coin_env.physics.flight import reduced
+    from coin_env.physics.params import THETA_DROP_MAX
+    rng = np.random.default_rng(2)
+    th = np.concatenate([rng.uniform(-THETA_DROP_MAX, THETA_DROP_MAX, 100_000),
+                         rng.uniform(-50.0, 50.0, 100_000),
+                         np.arange(-1000, 1000) * (2.0 * math.pi),
+                         np.nextafter(np.arange(-1000, 1000) * (2.0 * math.pi), 0.0),
+                         [THETA_DROP_MAX, -THETA_DROP_MAX, -0.0, 0.0]])
+    red = reduced.py_func
+    for t in th:
+        r, turns = red(t, 0.0)
+        assert 0.0 <= r < 2.0 * math.pi, t
+        assert abs(r + 2.0 * math.pi * turns - t) <= 4e-16 * max(1.0, abs(t)) * 8, t
