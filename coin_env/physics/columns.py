@@ -120,15 +120,21 @@ def needs_resolve(col, lane):
 
 
 @njit(cache=True, inline="always")
-def begin_search(col, lane, state, vrest):
-    """The lane takes the flight search of ``state`` with u_rest ``vrest``
-    (``kernel.flight_begin``)."""
+def _store_flight(col, lane, state):
+    """The state's values that a flight changes (t, Z, V, theta, turns) into the columns."""
     col[_at(F_T, lane)] = state[S_T]
     col[_at(F_Z, lane)] = state[S_Z]
     col[_at(F_V, lane)] = state[S_V]
     col[_at(F_THETA, lane)] = state[S_THETA]
-    col[_at(F_OMEGA, lane)] = state[S_OMEGA]
     col[_at(F_TURNS, lane)] = state[S_TURNS]
+
+
+@njit(cache=True, inline="always")
+def begin_search(col, lane, state, vrest):
+    """The lane takes the flight search of ``state`` with u_rest ``vrest``
+    (``kernel.flight_begin``)."""
+    _store_flight(col, lane, state)
+    col[_at(F_OMEGA, lane)] = state[S_OMEGA]
     col[_at(F_VREST, lane)] = vrest
     col[_at(F_ITERS, lane)] = 0.0
     col[_at(F_PENDING, lane)] = 0.0
@@ -148,7 +154,7 @@ def resolve(col, lane, state, counters, params, law, friction, cusp):
     CONTINUE, the event code, or BUDGET once the search's ``max_iter`` iterations have run
     without an event (``kernel._flight``'s rule). The state gets the columns' flight state
     first, and the columns the state after an iteration that goes on."""
-    state[S_T] = col[_at(F_T, lane)]
+    state[S_T] = col[_at(F_T, lane)]            # the flight values _store_flight stores
     state[S_Z] = col[_at(F_Z, lane)]
     state[S_V] = col[_at(F_V, lane)]
     state[S_THETA] = col[_at(F_THETA, lane)]
@@ -164,9 +170,5 @@ def resolve(col, lane, state, counters, params, law, friction, cusp):
     event = flight_resolve(state, counters, params, col[_at(F_VREST, lane)], probe, law,
                            friction, cusp)
     if event == CONTINUE:
-        col[_at(F_T, lane)] = state[S_T]
-        col[_at(F_Z, lane)] = state[S_Z]
-        col[_at(F_V, lane)] = state[S_V]
-        col[_at(F_THETA, lane)] = state[S_THETA]
-        col[_at(F_TURNS, lane)] = state[S_TURNS]
+        _store_flight(col, lane, state)
     return event

@@ -145,6 +145,7 @@ def test_lanes_refuse_a_lane_count_the_columns_do_not_hold(n_lanes):
         _lanes((z, v, theta, om, _params(Coin(0.23, 0.4)), NUM.max_events), (0, 0, 0, 0),
                n_lanes)
 
+
 @pytest.mark.parametrize("max_iter, mu", [(2000, 0.0), (3, 0.0), (2000, 0.3)])
 def test_column_searches_equal_kernel_flight_with_their_iteration_counts(max_iter, mu):
     # columns.py on its own: LANES mid-toss states searched in the columns give the event,
