@@ -369,6 +369,9 @@ def _kernel_fn(cfg: _Config, which: str):
         # that is fixed at once (E = 0 < 1); then called directly
         first_call(which, plain, *args)
         return plain, ()
+    if which == "toss_batch":       # a Python function over the batch's literal entry point
+        first_call(which, fx, *args, *cfg.flags)
+        return fx, cfg.flags
     return _fx_entry(fx, args, cfg.flags), cfg.flags
 
 

@@ -12,14 +12,17 @@ LLVM vectorises (AVX2: four lanes per instruction):
 1. ``kernel.probe_values`` of every lane, into the probe rows: sin/cos of theta in a loop
    of their own (fewer values live at once, fewer register spills: x1.01-1.03), then
    ``kernel.probe_corners`` (the corners' contact rules and eq.-(7) roots, the step);
-2. where ``kernel.flight_resolve`` would only advance the state of a live lane (Z <= 1, no corner in
-   contact or lifting, no excursion past Z = 1: ``kernel.rises_past_unit``, iterations
-   left), that advance, ``flight.flown`` (the function ``flight.advance`` applies).
+2. where ``kernel.flight_resolve`` would only fly a live lane on (Z <= 1, no corner in
+   contact or lifting, iterations left), that flight: the Case-2 step (``flight.flown``,
+   the function ``flight.advance`` applies), or where the centre would rise past Z = 1
+   first (``kernel.rises_past_unit``) the flight to its falling crossing of Z = 1
+   (``flight.drop_to_unit_height``'s operations, selected for those lanes).
 
-The lanes it leaves (``needs_resolve``: a contact, a lifting corner, Case 1, an
-excursion, the budget; about 1 iteration in 4 on the nickel) run ``resolve``: the
-columns into the toss's state, ``kernel.flight_resolve`` with the probe values, and the
-state back. Between searches a lane's toss runs serially on its state (the caller's).
+The lanes it leaves (``needs_resolve``: a contact, a lifting corner, the budget; about
+1 iteration in 4.5 on the nickel) run ``resolve``: the columns into the toss's state,
+``kernel.flight_resolve`` with the probe values, and the state back. A search that starts
+above Z = 1 makes its first iteration, Case 1, in ``begin_search``. Between searches a
+lane's toss runs serially on its state (the caller's).
 
 Same results, toss for toss, as ``kernel.toss``: a search's iterations are the same float
 operations on the same values in the same order, whether they run in the columns or in
@@ -29,13 +32,15 @@ run changes. The iteration counter of a toss (C_ITERATIONS) gets the iterations 
 the columns when its lane next runs ``resolve``, always before the search's event.
 """
 
+import math
+
 import numpy as np
 from numba import literal_unroll, njit
 
 from .codes import BUDGET
-from .flight import flag, flown, sincos
-from .kernel import (CONTINUE, N_PROBE, Q_CONTACT, Q_COS, Q_LIFT, Q_SIN, Q_STEP, flight_resolve,
-                     probe_corners, rises_past_unit)
+from .flight import drop_to_unit_height, flag, flown, sincos
+from .kernel import (CONTINUE, N_PROBE, Q_CONTACT, Q_COS, Q_LIFT, Q_SIN, Q_STEP, flight_begin,
+                     flight_resolve, probe_corners, rises_past_unit)
 from .params import (C_ITERATIONS, P_CONTACT_TOL, P_COSB, P_MAX_ITER, P_SINB, S_OMEGA, S_T,
                      S_THETA, S_TURNS, S_V, S_Z)
 
@@ -90,10 +95,15 @@ def _pass(col, sinb, cosb, tol, max_iter):
         turns, iters = col[_at(F_TURNS, lane)], col[_at(F_ITERS, lane)]
         step = col[_at(F_PROBE + Q_STEP, lane)]
         move = min(min(min(flag(z <= 1.0), flag(iters < max_iter)), col[_at(F_LIVE, lane)]),
-                   min(min(flag(col[_at(F_PROBE + Q_CONTACT, lane)] == 0.0),
-                           flag(col[_at(F_PROBE + Q_LIFT, lane)] == 0.0)),
-                       1.0 - flag(rises_past_unit(z, v, step))))
-        t1, z1, v1, th1, turns1 = flown(t, z, v, th, om, turns, step)
+                   min(flag(col[_at(F_PROBE + Q_CONTACT, lane)] == 0.0),
+                       flag(col[_at(F_PROBE + Q_LIFT, lane)] == 0.0)))
+        # the excursion (kernel.rises_past_unit): flight.drop_to_unit_height from below,
+        # t = V + sqrt(V^2 + 2(Z - 1)) (V > 0), to Z = 1 and V = -sqrt(...)
+        rise = flag(rises_past_unit(z, v, step)) > 0.0
+        r = math.sqrt(v * v + 2.0 * (z - 1.0))
+        t1, z1, v1, th1, turns1 = flown(t, z, v, th, om, turns, v + r if rise else step)
+        z1 = 1.0 if rise else z1
+        v1 = -r if rise else v1
         keep = move > 0.0
         col[_at(F_T, lane)] = t1 if keep else t
         col[_at(F_Z, lane)] = z1 if keep else z
@@ -130,13 +140,21 @@ def _store_flight(col, lane, state):
 
 
 @njit(cache=True, inline="always")
-def begin_search(col, lane, state, vrest):
-    """The lane takes the flight search of ``state`` with u_rest ``vrest``
-    (``kernel.flight_begin``)."""
+def begin_search(col, lane, state, counters, params, friction):
+    """The lane takes the flight search of ``state`` (``kernel._flight``: u_rest from
+    ``kernel.flight_begin``). From Z > 1 the search's first iteration is Case 1 (eq. 9,
+    ``flight_resolve``'s first branch); it runs here at once (a pass would only leave it
+    to ``resolve``), with the same operations and count."""
+    vrest = flight_begin(state, params, friction)
+    iters = 0.0
+    if state[S_Z] > 1.0 and int(params[P_MAX_ITER]) >= 1:
+        counters[C_ITERATIONS] += 1                 # flight_resolve's Case 1
+        drop_to_unit_height(state)
+        iters = 1.0
     _store_flight(col, lane, state)
     col[_at(F_OMEGA, lane)] = state[S_OMEGA]
     col[_at(F_VREST, lane)] = vrest
-    col[_at(F_ITERS, lane)] = 0.0
+    col[_at(F_ITERS, lane)] = iters
     col[_at(F_PENDING, lane)] = 0.0
     col[_at(F_LIVE, lane)] = 1.0
 

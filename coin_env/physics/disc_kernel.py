@@ -23,6 +23,7 @@ from .disc_params import (C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, D_CONTACT
                           Q_MAX_ITER, Q_MU, Q_R, Q_SLIDE_TOL, Q_STOP)
 from .disc_slide import slide_3d
 from .flight import corner_lifts, lift_window, next_root
+from .jitcache import literal_entry
 
 # trace columns
 (G_T, G_X, G_Y, G_Z, G_VX, G_VY, G_VZ, G_NX, G_NY, G_NZ, G_LX, G_LY, G_LZ, G_EVENT, G_CONTACT,
@@ -275,15 +276,17 @@ N_BATCH_COUNTS_3D = 6   # impacts, slides, liftoffs, cusps, turns, events
 N_FINAL_3D = 7          # t, z, v_z, n_x, n_y, n_z, trapped (disc_params.D_TRAPPED)
 
 
-@njit(cache=True)
 def toss_batch_3d(z, v, n, omega, params, max_events):
     """Run len(z) tosses of the frictionless disc in parallel: ``toss_batch_3d_fx`` with friction 0.
 
     ``v``, ``n``, ``omega``: (m, 3) launch velocity, axis and angular velocity. Returns
     outcomes (int8, (m,)), counters (int32, (m, 6): impacts, slides, lift-offs, cusps,
     turning points, events) and final states (float64, (m, 7): t, z, v_z, n, trapped).
+    A Python function over the compiled batch's entry point (``jitcache.literal_entry``,
+    as ``kernel.toss_batch``: no cached compiled caller of a parallel function).
     """
-    return toss_batch_3d_fx(z, v, n, omega, params, max_events, 0)
+    args = (z, v, n, omega, params, max_events)
+    return literal_entry(toss_batch_3d_fx, args, (0,))(*args, 0)
 
 
 @njit(cache=True, parallel=True)

@@ -22,6 +22,7 @@ Two numba cache limitations make these necessary (numba 0.68):
 import hashlib
 import os
 import tempfile
+import threading
 import warnings
 from contextlib import contextmanager
 from pathlib import Path
@@ -132,9 +133,24 @@ def purge_stale(here: Path = HERE) -> Path:
 
 
 
+_HELD = threading.local()      # compile_lock's depth in this thread
+
+
 @contextmanager
 def compile_lock():
-    """Exclusive lock on ``coin_env_jit.lock`` in the cache in use (shared by all processes)."""
+    """Exclusive lock on ``coin_env_jit.lock`` in the cache in use (shared by all processes).
+
+    Re-entrant within a thread (``first_call`` around a call that takes the lock again, as
+    ``literal_entry`` does): a second ``flock`` on a new descriptor would wait for the first.
+    """
+    depth = getattr(_HELD, "depth", 0)
+    if depth:
+        _HELD.depth = depth + 1
+        try:
+            yield
+        finally:
+            _HELD.depth = depth
+        return
     try:
         import fcntl
         CACHE.mkdir(exist_ok=True)
@@ -144,8 +160,10 @@ def compile_lock():
         return
     try:
         fcntl.flock(f, fcntl.LOCK_EX)
+        _HELD.depth = 1
         yield
     finally:
+        _HELD.depth = 0
         fcntl.flock(f, fcntl.LOCK_UN)
         f.close()
 
@@ -161,3 +179,34 @@ def first_call(key, fn, *args):
         out = fn(*args)
     _LOADED.add(key)
     return out
+
+
+_ENTRIES: dict = {}
+
+
+def literal_entry(dispatcher, args, flags):
+    """The compiled specialisation of ``dispatcher`` for ``args`` and literal ``flags``
+    (its last parameters, forced with ``numba.literally``), loaded once per process.
+
+    Calling a ``literally`` kernel from Python re-runs the failing non-literal typing
+    on every call (~15 ms); compiling the literal signature once (from the disk
+    cache when present) and calling its entry point avoids that. Python calls the
+    parallel batch kernels only this way, never through a cached compiled wrapper:
+    a cached function that calls a parallel one can segfault when it is loaded in a
+    later process (numba issue #8578; here: ``kernel.toss_batch`` compiled as a wrapper
+    of a ``toss_batch_fx`` loaded from the cache crashed every later process that
+    loaded it; tests/physics/test_jit_cache.py).
+    """
+    import numba
+    from numba import types
+
+    key = (dispatcher.py_func.__qualname__, dispatcher.py_func.__module__,
+           tuple(numba.typeof(a) for a in args), flags)
+    entry = _ENTRIES.get(key)
+    if entry is None:
+        sig = key[2] + tuple(types.literal(int(f)) for f in flags)
+        with compile_lock():
+            dispatcher.compile(sig)
+        entry = dispatcher.overloads[sig].entry_point
+        _ENTRIES[key] = entry
+    return entry

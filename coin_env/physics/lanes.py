@@ -2,7 +2,7 @@
 
 One toss is a chain of flight-search iterations, each needing the previous one's
 result (docs/speed.md): one chain at a time leaves most of the core idle. Here every
-thread task (a chunk of ``CHUNK`` tosses) keeps up to ``columns.LANES`` tosses in flight
+thread task (a chunk of up to ``CHUNK`` tosses) keeps up to ``columns.LANES`` tosses in flight
 at once and advances their searches together, one iteration of every lane per pass
 (``columns.search_pass``: vectorised, the lanes' flight state in columns), so the core
 overlaps the independent chains of neighbouring lanes.
@@ -30,12 +30,14 @@ from numba import literally, njit, prange
 from .codes import NOT_FIXED, TRUNCATED
 from .columns import (LANES, begin_search, end_search, needs_resolve, new_columns, resolve,
                       search_pass)
+from .jitcache import literal_entry
 from .kernel import (CONTINUE, IN_FLIGHT, N_BATCH_COUNTS, N_FINAL, N_LOG, event_begin,
-                     flight_begin, init_state, toss, toss_result, truncated_before)
+                     init_state, toss, toss_result, truncated_before)
 from .params import (C_EVENTS, C_IMPACTS, N_COUNTERS, N_STATE, N_STATE_FRICTION, P_BETA,
                      S_OMEGA, S_T, S_THETA, S_TURNS, S_V, S_VX, S_Z)
 
-CHUNK = 256        # tosses per thread task
+CHUNK = 4096       # tosses per thread task at most (``_task_size``)
+TASKS = 64         # thread tasks of a batch at least, where CHUNK allows
 
 
 @njit(cache=True, inline="always")
@@ -92,7 +94,7 @@ def _refill(lane, nxt, hi, z, v, theta, omega, params, max_events, outcomes, cou
         res = _to_flight(state, cnt, params, max_events, stop, friction, cusp)
         if res == NOT_FIXED:
             index[lane] = i
-            begin_search(col, lane, state, flight_begin(state, params, friction))
+            begin_search(col, lane, state, cnt, params, friction)
             return nxt, True
         _write(i, res, state, cnt, outcomes, counts, final)
     end_search(col, lane)
@@ -131,7 +133,7 @@ def _chunk(lo, hi, z, v, theta, omega, params, max_events, outcomes, counts, fin
             if res == NOT_FIXED:
                 res = _to_flight(state, cnt, params, max_events, stop, friction, cusp)
                 if res == NOT_FIXED:                    # the next flight search of this toss
-                    begin_search(col, lane, state, flight_begin(state, params, friction))
+                    begin_search(col, lane, state, cnt, params, friction)
                     continue
             _write(index[lane], res, state, cnt, outcomes, counts, final)
             nxt, got = _refill(lane, nxt, hi, z, v, theta, omega, params, max_events,
@@ -139,6 +141,18 @@ def _chunk(lo, hi, z, v, theta, omega, params, max_events, outcomes, counts, fin
                                friction, cusp)
             if not got:
                 live -= 1
+
+
+@njit(cache=True)
+def _task_size(n):
+    """Tosses per thread task: n / TASKS, at least LANES and at most CHUNK.
+
+    A task's lanes drain at its end (fewer than LANES live while its last tosses finish:
+    94 % of the passes' lanes are live with 256 tosses per task, 99.6 % with 4 096, on the
+    nickel). numba's parallel loop hands each thread an equal run of tasks up front, so
+    TASKS tasks or more keep the threads' shares within one task of each other.
+    """
+    return max(LANES, min(CHUNK, -(-n // TASKS)))
 
 
 @njit(cache=True)
@@ -164,17 +178,17 @@ def toss_batch_lanes(z, v, theta, omega, params, max_events, n_lanes, stop, law,
     n = theta.shape[0]
     outcomes, counts, final = _outputs(n)
     n_state = N_STATE_FRICTION if friction else N_STATE
-    for ic in prange((n + CHUNK - 1) // CHUNK):
+    size = _task_size(n)
+    for ic in prange((n + size - 1) // size):
         states = np.empty((n_lanes, n_state))
         counters = np.zeros((n_lanes, N_COUNTERS), np.int64)
         index = np.empty(n_lanes, np.int64)
-        _chunk(ic * CHUNK, min(n, (ic + 1) * CHUNK), z, v, theta, omega, params, max_events,
+        _chunk(ic * size, min(n, (ic + 1) * size), z, v, theta, omega, params, max_events,
                outcomes, counts, final, states, counters, index, new_columns(), stop, law,
                friction, cusp)
     return outcomes, counts, final
 
 
-@njit(cache=True)
 def toss_batch(z, v, theta, omega, params, max_events):
     """Run n tosses of the paper's model in parallel: ``toss_batch_fx`` with every flag 0.
 
@@ -185,21 +199,21 @@ def toss_batch(z, v, theta, omega, params, max_events):
     return toss_batch_fx(z, v, theta, omega, params, max_events, 0, 0, 0, 0)
 
 
-@njit(cache=True)
 def toss_batch_fx(z, v, theta, omega, params, max_events, stop, law, friction, cusp):
-    """Run n tosses in parallel (chunks of ``CHUNK`` per thread task, ``LANES`` interleaved
-    tosses per thread), specialised on the flags.
+    """Run n tosses in parallel (chunks of up to ``CHUNK`` per thread task, ``LANES``
+    interleaved tosses per thread), specialised on the flags: ``toss_batch_lanes`` with
+    ``LANES`` lanes.
 
-    The flags (see kernel.py's docstring) are forced to literals, so each combination
-    is its own cached compilation. With friction every toss starts with Vx = 0.
-    Returns as ``toss_batch``; the same results as ``kernel.toss`` per launch.
+    The flags (see kernel.py's docstring) are compile-time literals, so each combination
+    is its own cached compilation. With friction every toss starts with Vx = 0. Returns as
+    ``toss_batch``; the same results as ``kernel.toss`` per launch. A Python function, not a
+    compiled wrapper: it calls the compiled batch's entry point for the flags
+    (``jitcache.literal_entry``; a cached compiled caller of a parallel function can crash
+    when loaded, numba issue #8578).
     """
-    stop = literally(stop)
-    law = literally(law)
-    friction = literally(friction)
-    cusp = literally(cusp)
-    return toss_batch_lanes(z, v, theta, omega, params, max_events, LANES, stop, law, friction,
-                            cusp)
+    args = (z, v, theta, omega, params, max_events, LANES)
+    return literal_entry(toss_batch_lanes, args, (stop, law, friction, cusp))(
+        *args, stop, law, friction, cusp)
 
 
 @njit(cache=True, parallel=True)

@@ -9,7 +9,8 @@ import numpy as np
 
 from . import kernel
 from .codes import Event, Outcome
-from .jitcache import compile_lock, first_call
+from .jitcache import first_call
+from .jitcache import literal_entry as _fx_entry  # noqa: F401  (imported from here elsewhere)
 from .params import (N_COUNTERS, N_STATE, N_STATE_FRICTION, S_VX, Coin, Launch, Numerics,
                      check_launch_range, pack)
 
@@ -86,30 +87,6 @@ def run_batch(coin: Coin, theta_drop, z_drop, v_drop=0.0, omega_drop=0.0,
                                      pack(coin, numerics, with_time=False), numerics.max_events))
 
 
-_FX_ENTRY: dict = {}
-
-
-def _fx_entry(dispatcher, args, flags):
-    """The compiled specialisation of ``dispatcher`` for literal ``flags``, loaded once.
-
-    Calling a ``literally`` kernel from Python re-runs the failing non-literal typing
-    on every call (~15 ms); compiling the literal signature once (from the disk
-    cache when present) and calling its entry point avoids that.
-    """
-    import numba
-    from numba import types
-
-    key = (dispatcher.py_func.__name__, tuple(numba.typeof(a) for a in args), flags)
-    entry = _FX_ENTRY.get(key)
-    if entry is None:
-        sig = key[1] + tuple(types.literal(int(f)) for f in flags)
-        with compile_lock():
-            dispatcher.compile(sig)
-        entry = dispatcher.overloads[sig].entry_point
-        _FX_ENTRY[key] = entry
-    return entry
-
-
 def run_batch_fx(coin: Coin, theta_drop, z_drop, v_drop=0.0, omega_drop=0.0,
                  numerics: Numerics = Numerics(), check: bool = True, *, stop: int = 0,
                  law: int = 0, friction: int = 0, cusp: int = 0, mu: float = 0.0,
@@ -123,9 +100,8 @@ def run_batch_fx(coin: Coin, theta_drop, z_drop, v_drop=0.0, omega_drop=0.0,
     z, v, theta, om = _launch_arrays(coin, theta_drop, z_drop, v_drop, omega_drop, check)
     params = pack(coin, numerics, with_time=False, mu=mu, v_ref=v_ref, exponent=exponent,
                   rest_tol=rest_tol)
-    args = (z, v, theta, om, params, numerics.max_events)
-    fn = _fx_entry(kernel.toss_batch_fx, args, (stop, law, friction, cusp))
-    return _batch_result(*fn(*args, stop, law, friction, cusp))
+    return _batch_result(*kernel.toss_batch_fx(z, v, theta, om, params, numerics.max_events,
+                                               stop, law, friction, cusp))
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,7 @@ from numba import literally, njit, prange
 
 from .codes import BUDGET, FIXED, LAUNCH, NOT_FIXED, TRUNCATED
 from .impact import energy
-from .kernel import (CONTINUE, IN_FLIGHT, event_begin, flight_begin, init_state, is_fixed,
+from .kernel import (CONTINUE, IN_FLIGHT, event_begin, init_state, is_fixed,
                      next_event, outcome)
 from .columns import (LANES, begin_search, end_search, needs_resolve, new_columns, resolve,
                       search_pass)
@@ -119,7 +119,7 @@ def _take_row(lane, nxt, hi, states, counters, params, max_events, launches, dra
         event = event_begin(states[i], counters[i], params, stop, friction, cusp)
         if event == IN_FLIGHT:
             rows[lane] = i
-            begin_search(col, lane, states[i], flight_begin(states[i], params, friction))
+            begin_search(col, lane, states[i], counters[i], params, friction)
             return nxt
         _finish_row(i, event, states, counters, params, max_events, launches, draws, pos, obs,
                     info, final_obs, final_info, codes, stop, friction)

@@ -120,3 +120,46 @@ def test_read_only_install_without_home_imports_and_runs(tmp_path):
     assert out.stdout.split() == [str(pkg / "coin_env" / "__init__.py"), str(ref)]
     assert out.stderr.count("Warning") == 1 and "numba's compiled kernels are cached in" in out.stderr
     assert list((tmp_path / "tmp").glob("coin-edge-numba-*/physics_*/*.nbi"))
+
+
+def test_the_batch_loads_from_the_cache_after_a_scene_compiled_its_kernel(tmp_path):
+    # numba issue #8578: kernel.toss_batch was a cached compiled wrapper of toss_batch_fx,
+    # which calls the parallel batch. Compiled in a process that loaded toss_batch_fx from
+    # the cache (a scene's run had compiled it), it segfaulted in every later process that
+    # loaded it. Three processes on a fresh cache: the scene kernel's entry point, then
+    # run_batch twice (compiling, then loading, whatever it calls); the same outcomes.
+    import os
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"), NUMBA_NUM_THREADS="1")
+    launch = ("import numpy as np\n"
+              "from coin_env.physics import Coin, Numerics, kernel\n"
+              "from coin_env.physics.params import pack\n"
+              "n = 40\n"
+              "args = (np.full(n, 30.0), np.zeros(n), np.linspace(0.1, 3.0, n), np.zeros(n),\n"
+              "        pack(Coin(0.3, 0.4), Numerics(), with_time=False), Numerics().max_events)\n")
+    scene = launch + "print(kernel.toss_batch_fx(*args, 0, 0, 0, 0)[0].tolist())\n"
+    batch = launch + "print(kernel.toss_batch(*args)[0].tolist())\n"
+    outs = []
+    for code in (scene, batch, batch):
+        run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, timeout=900)
+        assert run.returncode == 0, (run.returncode, run.stderr[-2000:])
+        outs.append(run.stdout)
+    assert outs[0] == outs[1] == outs[2] and outs[0].count(",") == 39
+
+
+def test_compile_lock_is_reentrant_in_a_thread():
+    # first_call holds the lock around kernel.toss_batch, whose literal_entry takes it again:
+    # a second flock in the same process would wait for the first for ever
+    import threading
+    done = []
+
+    def nested():
+        with compile_lock():
+            with compile_lock():
+                done.append(1)
+            done.append(2)
+
+    t = threading.Thread(target=nested, daemon=True)
+    t.start()
+    t.join(30)
+    assert done == [1, 2]

@@ -48,7 +48,7 @@ def _check(args, flags, lane_counts=(1, 3, 7, lanes.LANES)):
     ref = _serial(args, flags)
     for k in lane_counts:
         _assert_same(_lanes(args, flags, k), ref)
-    _assert_same(_fx_entry(kernel.toss_batch_fx, args, flags)(*args, *flags), ref)
+    _assert_same(kernel.toss_batch_fx(*args, *flags), ref)
     return ref
 
 
@@ -146,12 +146,13 @@ def test_lanes_refuse_a_lane_count_the_columns_do_not_hold(n_lanes):
                n_lanes)
 
 
-@pytest.mark.parametrize("max_iter, mu", [(2000, 0.0), (3, 0.0), (2000, 0.3)])
+@pytest.mark.parametrize("max_iter, mu", [(2000, 0.0), (3, 0.0), (1, 0.0), (2000, 0.3)])
 def test_column_searches_equal_kernel_flight_with_their_iteration_counts(max_iter, mu):
     # columns.py on its own: LANES mid-toss states searched in the columns give the event,
     # the state and every counter (C_ITERATIONS too, which the batch does not output) of
     # kernel._flight; iterations run in the columns reach the counters before the event.
-    # max_iter 3: searches end in BUDGET after iterations counted in the columns; mu 0.3:
+    # max_iter 3: searches end in BUDGET after iterations counted in the columns; 1: the
+    # searches from Z > 1 end in BUDGET after the Case 1 that begin_search runs; mu 0.3:
     # the friction specialisation (its state has S_VX)
     from coin_env.physics import columns
     from coin_env.physics.codes import BUDGET, FLIGHT
@@ -179,7 +180,7 @@ def test_column_searches_equal_kernel_flight_with_their_iteration_counts(max_ite
         want.append((event, s, c))
     col = columns.new_columns()
     for lane, state in enumerate(states):
-        columns.begin_search(col, lane, state, kernel.flight_begin(state, params, friction))
+        columns.begin_search(col, lane, state, counters[lane], params, friction)
     got = [None] * columns.LANES
     for _ in range(10_000):
         if all(g is not None for g in got):
@@ -197,6 +198,7 @@ def test_column_searches_equal_kernel_flight_with_their_iteration_counts(max_ite
         assert got[lane] == event
         assert states[lane].tobytes() == s.tobytes()
         assert np.array_equal(counters[lane], c)
-    if max_iter == 3:
+    if max_iter <= 3:
         assert sum(e == BUDGET for e, _, _ in want) >= 4      # the budget path was taken
-    assert sum(c[C_ITERATIONS] for _, _, c in want) > 2 * columns.LANES
+    if max_iter > 1:
+        assert sum(c[C_ITERATIONS] for _, _, c in want) > 2 * columns.LANES
