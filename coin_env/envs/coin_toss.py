@@ -8,9 +8,9 @@ The env never integrates anything itself: a passive step is one call of
 env's launch step one ``kernel.toss_batch`` over all sub-environments.
 
 With a ``scene`` (``coin_env.scenes``) the same functions run specialised on the
-scene's effect flags: ``next_event``, ``toss_fx`` and ``toss_batch_fx`` compiled for
-the literal flags by ``physics.simulate._fx_entry``, the entry points that
-``run_batch_fx`` and ``trajectory_fx`` use. With every flag 0 that compiled code is
+scene's effect flags: ``next_event``, ``toss_fx`` and the batch compiled for the
+literal flags (``physics.jitcache.literal_entry``, which ``toss_batch_fx`` calls), the
+entry points that ``run_batch_fx`` and ``trajectory_fx`` use. With every flag 0 that compiled code is
 the paper kernel's, so a paper scene reproduces the scene-less env bit for bit.
 """
 

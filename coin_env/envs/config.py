@@ -348,17 +348,18 @@ def _make_config(beta, gamma, k, z_drop, theta_drop, v_drop, omega_drop, max_eve
 def _kernel_fn(cfg: _Config, which: str):
     """(function, flags) for one of "next_event", "toss", "toss_batch".
 
-    Without a scene: the paper kernel's dispatchers, called as before with their
+    Without a scene: the paper kernel's functions, called as before with their
     default flags. With a scene: the specialisation on the scene's literal flags
     (``_fx_entry``; resolved once per env, not per step, and not pickled), called
-    with the flags appended.
+    with the flags appended; for "toss_batch" the Python function ``toss_batch_fx``,
+    which resolves the batch's entry point itself (``jitcache.literal_entry``).
     """
     state = np.zeros(cfg.n_state)
     counters = np.zeros(N_COUNTERS, np.int64)
     params = np.zeros(N_PARAMS)
     max_events = cfg.numerics.max_events
     a = np.zeros(1)
-    # (paper dispatcher, scene dispatcher, arguments of a first call)
+    # (paper function, scene function, arguments of a first call)
     plain, fx, args = {
         "next_event": (kernel.next_event, kernel.next_event, (state, counters, params)),
         "toss": (kernel.toss, kernel.toss_fx, (state, counters, params, max_events, _NO_LOG)),
@@ -370,7 +371,7 @@ def _kernel_fn(cfg: _Config, which: str):
         first_call(which, plain, *args)
         return plain, ()
     if which == "toss_batch":       # a Python function over the batch's literal entry point
-        first_call(which, fx, *args, *cfg.flags)
+        first_call(("toss_batch", cfg.flags), fx, *args, *cfg.flags)
         return fx, cfg.flags
     return _fx_entry(fx, args, cfg.flags), cfg.flags
 

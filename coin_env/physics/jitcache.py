@@ -200,11 +200,10 @@ def literal_entry(dispatcher, args, flags):
     import numba
     from numba import types
 
-    key = (dispatcher.py_func.__qualname__, dispatcher.py_func.__module__,
-           tuple(numba.typeof(a) for a in args), flags)
+    key = (dispatcher, tuple(numba.typeof(a) for a in args), flags)   # the object: unique
     entry = _ENTRIES.get(key)
     if entry is None:
-        sig = key[2] + tuple(types.literal(int(f)) for f in flags)
+        sig = key[1] + tuple(types.literal(int(f)) for f in flags)
         with compile_lock():
             dispatcher.compile(sig)
         entry = dispatcher.overloads[sig].entry_point

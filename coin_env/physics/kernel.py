@@ -7,13 +7,15 @@ Units: g = 1, m = 1, half-diagonal = 1 (paper, Sec. II).
 Scene effects are compile-time specialisations of these same functions, selected by
 four integer flags (``params.py``): ``stop`` (STOP_ENERGY | STOP_FIRST_IMPACT |
 STOP_REST), ``law`` (LAW_CONSTANT | LAW_POWER), ``friction`` (0 | 1) and ``cusp``
-(CUSP_PAPER | CUSP_PLASTIC | CUSP_SIMULTANEOUS). The flags are numba literals: ``toss_batch_fx`` and
-``toss_fx`` force them with ``numba.literally`` and hand them down as literals, and
+(CUSP_PAPER | CUSP_PLASTIC | CUSP_SIMULTANEOUS). The flags are numba literals:
+``lanes.toss_batch_lanes`` (the batch) and ``toss_fx`` force them with ``numba.literally``
+and hand them down as literals, and
 ``next_event``/``toss`` default them to the paper (numba ``Omitted`` constants), so
 every ``if flag`` is resolved by numba's dead-branch pruning before lowering. An
 effect that is off does not exist in the compiled loop; each combination compiles
 once and is cached on disk (cache=True) like the paper kernel. ``toss_batch`` (the
-paper) is ``toss_batch_fx`` with every flag 0.
+paper) is ``toss_batch_fx`` with every flag 0; both are Python functions that call the
+batch's compiled entry point for the flags (``jitcache.literal_entry``).
 """
 
 import math

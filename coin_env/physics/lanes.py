@@ -227,11 +227,12 @@ def toss_batch_serial(z, v, theta, omega, params, max_events, stop, law, frictio
     n = theta.shape[0]
     outcomes, counts, final = _outputs(n)
     n_state = N_STATE_FRICTION if friction else N_STATE
-    for ic in prange((n + CHUNK - 1) // CHUNK):
+    size = _task_size(n)
+    for ic in prange((n + size - 1) // size):
         state = np.empty(n_state)
         counters = np.zeros(N_COUNTERS, np.int64)
         no_log = np.empty((0, N_LOG))
-        for i in range(ic * CHUNK, min(n, (ic + 1) * CHUNK)):
+        for i in range(ic * size, min(n, (ic + 1) * size)):
             _launch(state, counters, z[i], v[i], theta[i], omega[i], friction)
             res, _ = toss(state, counters, params, max_events, no_log, stop, law, friction, cusp)
             _write(i, res, state, counters, outcomes, counts, final)

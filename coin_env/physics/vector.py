@@ -21,8 +21,8 @@ are the values ``CoinTossEnv`` computes in Python from the same state, with the 
 float operations in the same order (so they agree bit for bit).
 
 The flags (stop, law, friction, cusp; ``params.py``) are numba literals, forced with
-``literally`` as in ``kernel.toss_batch_fx``: call the compiled entry point of the
-literal signature (``simulate._fx_entry``). ``step_serial_fx`` is the same step without
+``literally`` as in ``lanes.toss_batch_lanes``: call the compiled entry point of the
+literal signature (``jitcache.literal_entry``). ``step_serial_fx`` is the same step without
 threads, for small batches where starting the thread pool costs more than it saves.
 """
 

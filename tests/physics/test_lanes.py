@@ -146,20 +146,22 @@ def test_lanes_refuse_a_lane_count_the_columns_do_not_hold(n_lanes):
                n_lanes)
 
 
-@pytest.mark.parametrize("max_iter, mu", [(2000, 0.0), (3, 0.0), (1, 0.0), (2000, 0.3)])
+@pytest.mark.parametrize("max_iter, mu", [(2000, 0.0), (3, 0.0), (1, 0.0), (0, 0.0), (2000, 0.3)])
 def test_column_searches_equal_kernel_flight_with_their_iteration_counts(max_iter, mu):
     # columns.py on its own: LANES mid-toss states searched in the columns give the event,
     # the state and every counter (C_ITERATIONS too, which the batch does not output) of
     # kernel._flight; iterations run in the columns reach the counters before the event.
     # max_iter 3: searches end in BUDGET after iterations counted in the columns; 1: the
-    # searches from Z > 1 end in BUDGET after the Case 1 that begin_search runs; mu 0.3:
+    # searches from Z > 1 end in BUDGET after the Case 1 that begin_search runs; 0: every
+    # search ends in BUDGET without an iteration (begin_search runs no Case 1); mu 0.3:
     # the friction specialisation (its state has S_VX)
     from coin_env.physics import columns
     from coin_env.physics.codes import BUDGET, FLIGHT
-    from coin_env.physics.params import C_ITERATIONS, S_MODE, S_VX
+    from coin_env.physics.params import C_ITERATIONS, P_MAX_ITER, S_MODE, S_VX
     friction = 1 if mu else 0
     n_state = N_STATE_FRICTION if friction else N_STATE
-    params = _params(Coin(0.04, 0.4), Numerics(max_iter=max_iter), mu=mu)
+    params = _params(Coin(0.04, 0.4), Numerics(max_iter=max(max_iter, 1)), mu=mu)
+    params[P_MAX_ITER] = max_iter               # 0: below what Numerics accepts (the kernel's rule)
     rng = np.random.default_rng(12)
     states, counters = [], []
     while len(states) < columns.LANES:
