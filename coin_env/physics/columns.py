@@ -32,13 +32,11 @@ run changes. The iteration counter of a toss (C_ITERATIONS) gets the iterations 
 the columns when its lane next runs ``resolve``, always before the search's event.
 """
 
-import math
-
 import numpy as np
 from numba import literal_unroll, njit
 
 from .codes import BUDGET
-from .flight import drop_to_unit_height, flag, flown, sincos
+from .flight import drop_to_unit_height, flag, flown, sincos, unit_speed
 from .kernel import (CONTINUE, N_PROBE, Q_CONTACT, Q_COS, Q_LIFT, Q_SIN, Q_STEP, flight_begin,
                      flight_resolve, probe_corners, rises_past_unit)
 from .params import (C_ITERATIONS, P_CONTACT_TOL, P_COSB, P_MAX_ITER, P_SINB, S_OMEGA, S_T,
@@ -98,9 +96,9 @@ def _pass(col, sinb, cosb, tol, max_iter):
                    min(flag(col[_at(F_PROBE + Q_CONTACT, lane)] == 0.0),
                        flag(col[_at(F_PROBE + Q_LIFT, lane)] == 0.0)))
         # the excursion (kernel.rises_past_unit): flight.drop_to_unit_height from below,
-        # t = V + sqrt(V^2 + 2(Z - 1)) (V > 0), to Z = 1 and V = -sqrt(...)
+        # unit_crossing's rising form t = V + r (V > 0), to Z = 1 and V = -r
         rise = flag(rises_past_unit(z, v, step)) > 0.0
-        r = math.sqrt(v * v + 2.0 * (z - 1.0))
+        r = unit_speed(z, v)
         t1, z1, v1, th1, turns1 = flown(t, z, v, th, om, turns, v + r if rise else step)
         z1 = 1.0 if rise else z1
         v1 = -r if rise else v1

@@ -29,7 +29,7 @@ import math
 from numba import njit
 
 from .disc_params import D_LX, D_LY, D_LZ, D_NX, D_NY, D_NZ, D_T, D_VX, D_VY, D_VZ, D_X, D_Y, D_Z
-from .flight import next_root
+from .flight import next_root, unit_crossing
 
 _NEWTON = 60
 
@@ -102,10 +102,7 @@ def drop_to_unit_height_3d(state, i1):
 
     Cancellation-free root; z = 1 and v_z = -sqrt(v_z^2 + 2(z - 1)) exactly, as in 2D.
     """
-    z, v = state[D_Z], state[D_VZ]
-    h = z - 1.0
-    r = math.sqrt(v * v + 2.0 * h)
-    t = v + r if v >= 0.0 else 2.0 * h / (r - v)
+    t, r = unit_crossing(state[D_Z], state[D_VZ])
     state[D_X] += state[D_VX] * t
     state[D_Y] += state[D_VY] * t
     state[D_T] += t

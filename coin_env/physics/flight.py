@@ -199,6 +199,22 @@ def advance(state, t):
 
 
 @njit(cache=True, inline="always")
+def unit_speed(z, v):
+    """The speed at which free flight from (Z, V) crosses Z = 1: sqrt(V^2 + 2(Z - 1)) (eq. 9)."""
+    return math.sqrt(v * v + 2.0 * (z - 1.0))
+
+
+@njit(cache=True, inline="always")
+def unit_crossing(z, v):
+    """(t, r): the time of free flight from (Z, V) to its falling crossing of Z = 1, and the
+    speed there (``unit_speed``); cancellation-free: t = V + r rising, 2(Z - 1)/(r - V)
+    falling (the 2D and 3D Case 1; the lanes' excursion uses the rising form)."""
+    r = unit_speed(z, v)
+    t = v + r if v >= 0.0 else 2.0 * (z - 1.0) / (r - v)
+    return t, r
+
+
+@njit(cache=True, inline="always")
 def drop_to_unit_height(state):
     """Case 1 (eq. 9): fly until Z = 1 falling, the highest a corner can be when touching.
 
@@ -208,10 +224,7 @@ def drop_to_unit_height(state):
     root and sets Z = 1 and V = -sqrt(V^2 + 2(Z - 1)) exactly, so huge drops lose no
     precision.
     """
-    z, v = state[S_Z], state[S_V]
-    h = z - 1.0
-    r = math.sqrt(v * v + 2.0 * h)
-    t = v + r if v >= 0.0 else 2.0 * h / (r - v)
+    t, r = unit_crossing(state[S_Z], state[S_V])
     state[S_THETA] += state[S_OMEGA] * t
     state[S_T] += t
     state[S_Z] = 1.0
