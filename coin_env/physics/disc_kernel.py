@@ -24,6 +24,7 @@ from .disc_params import (C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, D_CONTACT
 from .disc_slide import slide_3d
 from .flight import corner_lifts, lift_window, next_root
 from .jitcache import literal_entry
+from .tasks import n_workers, new_counter, next_task
 
 # trace columns
 (G_T, G_X, G_Y, G_Z, G_VX, G_VY, G_VZ, G_NX, G_NY, G_NZ, G_LX, G_LY, G_LZ, G_EVENT, G_CONTACT,
@@ -289,6 +290,23 @@ def toss_batch_3d(z, v, n, omega, params, max_events):
     return literal_entry(toss_batch_3d_fx, args, (0,))(*args, 0)
 
 
+@njit(cache=True, inline="always")
+def _write_3d(i, res, state, counters, outcomes, counts, final):
+    """Toss i's outcome, counters and final state (``toss_batch_3d``'s outputs)."""
+    outcomes[i] = res
+    for j in range(4):
+        counts[i, j] = counters[C_IMPACTS + j]
+    counts[i, 4] = counters[6]
+    counts[i, 5] = counters[C_EVENTS]
+    final[i, 0] = state[D_T]
+    final[i, 1] = state[D_Z]
+    final[i, 2] = state[D_VZ]
+    final[i, 3] = state[D_NX]
+    final[i, 4] = state[D_NY]
+    final[i, 5] = state[D_NZ]
+    final[i, 6] = state[D_TRAPPED]
+
+
 @njit(cache=True, parallel=True)
 def toss_batch_3d_fx(z, v, n, omega, params, max_events, friction):
     """Run len(z) tosses in parallel (chunks of 256 per thread task), specialised on the
@@ -302,24 +320,17 @@ def toss_batch_3d_fx(z, v, n, omega, params, max_events, friction):
     chunk = 256
     n_chunks = (m + chunk - 1) // chunk
     i1, i3 = params[Q_I1], params[Q_I3]
-    for ic in prange(n_chunks):
+    counter = new_counter()
+    for _worker in prange(n_workers(n_chunks)):       # chunks claimed as threads free up
         state = np.empty(N_DSTATE)
         counters = np.zeros(N_DCOUNTERS, np.int64)
         no_log = np.empty((0, N_GLOG))
-        for i in range(ic * chunk, min(m, (ic + 1) * chunk)):
-            init_state_3d(state, counters, z[i], v[i, 0], v[i, 1], v[i, 2], n[i, 0], n[i, 1],
-                          n[i, 2], omega[i, 0], omega[i, 1], omega[i, 2], i1, i3)
-            res, _ = toss_3d(state, counters, params, max_events, no_log, friction)
-            outcomes[i] = res
-            for j in range(4):
-                counts[i, j] = counters[C_IMPACTS + j]
-            counts[i, 4] = counters[6]
-            counts[i, 5] = counters[C_EVENTS]
-            final[i, 0] = state[D_T]
-            final[i, 1] = state[D_Z]
-            final[i, 2] = state[D_VZ]
-            final[i, 3] = state[D_NX]
-            final[i, 4] = state[D_NY]
-            final[i, 5] = state[D_NZ]
-            final[i, 6] = state[D_TRAPPED]
+        ic = next_task(counter)
+        while ic < n_chunks:
+            for i in range(ic * chunk, min(m, (ic + 1) * chunk)):
+                init_state_3d(state, counters, z[i], v[i, 0], v[i, 1], v[i, 2], n[i, 0],
+                              n[i, 1], n[i, 2], omega[i, 0], omega[i, 1], omega[i, 2], i1, i3)
+                res, _ = toss_3d(state, counters, params, max_events, no_log, friction)
+                _write_3d(i, res, state, counters, outcomes, counts, final)
+            ic = next_task(counter)
     return outcomes, counts, final

@@ -31,6 +31,7 @@ from .disc_impact import locked_energy, outcome_3d
 from .disc_kernel import init_state_3d, next_event_3d
 from .disc_params import (C_EVENTS, C_IMPACTS, D_NX, D_NY, D_NZ, D_T, D_TRAPPED, D_VX, D_VY, D_VZ, D_Z,
                           N_DCOUNTERS, N_DSTATE, Q_BETA, Q_I1, Q_I3)
+from .tasks import n_workers, new_counter, next_task
 
 # rows of the info table (float64, (N_INFO, n)); counts, codes and flags are exact in float64
 I_TIME, I_TILT, I_IMPACTS, I_EVENTS, I_EVENT, I_UNDECIDED = range(6)
@@ -119,9 +120,14 @@ def step_batch_3d(states, counters, params, max_events, draws, pos, obs, info, f
     """
     n = states.shape[0]
     n_chunks = (n + CHUNK - 1) // CHUNK
-    for c in prange(n_chunks):
-        step_rows_3d(c * CHUNK, min(n, (c + 1) * CHUNK), states, counters, params, max_events,
-                     draws, pos, obs, info, final_obs, final_info, codes, friction)
+    counter = new_counter()
+    for _worker in prange(n_workers(n_chunks)):       # chunks claimed as threads free up
+        c = next_task(counter)
+        while c < n_chunks:
+            step_rows_3d(c * CHUNK, min(n, (c + 1) * CHUNK), states, counters, params,
+                         max_events, draws, pos, obs, info, final_obs, final_info, codes,
+                         friction)
+            c = next_task(counter)
 
 
 @njit(cache=True)

@@ -2,10 +2,11 @@
 
 One toss is a chain of flight-search iterations, each needing the previous one's
 result (docs/speed.md): one chain at a time leaves most of the core idle. Here every
-thread task (a chunk of up to ``CHUNK`` tosses) keeps up to ``columns.LANES`` tosses in flight
-at once and advances their searches together, one iteration of every lane per pass
-(``columns.search_pass``: vectorised, the lanes' flight state in columns), so the core
-overlaps the independent chains of neighbouring lanes.
+thread task (a chunk of up to ``CHUNK`` tosses, claimed by the next free thread:
+``tasks.py``) keeps up to ``columns.LANES`` tosses in flight at once and advances their
+searches together, one iteration of every lane per pass (``columns.search_pass``:
+vectorised, the lanes' flight state in columns), so the core overlaps the independent
+chains of neighbouring lanes.
 
 A lane holds one toss: its row of ``states`` and ``counters``, its index, and during a
 flight search its columns. Between flight searches a lane runs its toss serially
@@ -35,6 +36,7 @@ from .kernel import (CONTINUE, IN_FLIGHT, N_BATCH_COUNTS, N_FINAL, N_LOG, event_
                      init_state, toss, toss_result, truncated_before)
 from .params import (C_EVENTS, C_IMPACTS, N_COUNTERS, N_STATE, N_STATE_FRICTION, P_BETA,
                      S_OMEGA, S_T, S_THETA, S_TURNS, S_V, S_VX, S_Z)
+from .tasks import n_workers, new_counter, next_task
 
 CHUNK = 4096       # tosses per thread task at most (``_task_size``)
 TASKS = 64         # thread tasks of a batch at least, where CHUNK allows
@@ -149,8 +151,8 @@ def _task_size(n):
 
     A task's lanes drain at its end (fewer than LANES live while its last tosses finish:
     94 % of the passes' lanes are live with 256 tosses per task, 99.6 % with 4 096, on the
-    nickel). numba's parallel loop hands each thread an equal run of tasks up front, so
-    TASKS tasks or more keep the threads' shares within one task of each other.
+    nickel). The threads claim tasks as they free up (``tasks.py``), so they finish within
+    about one task of each other; TASKS tasks or more keep that a small part of the batch.
     """
     return max(LANES, min(CHUNK, -(-n // TASKS)))
 
@@ -179,13 +181,19 @@ def toss_batch_lanes(z, v, theta, omega, params, max_events, n_lanes, stop, law,
     outcomes, counts, final = _outputs(n)
     n_state = N_STATE_FRICTION if friction else N_STATE
     size = _task_size(n)
-    for ic in prange((n + size - 1) // size):
+    n_tasks = (n + size - 1) // size
+    counter = new_counter()
+    for _worker in prange(n_workers(n_tasks)):        # tasks claimed as threads free up
         states = np.empty((n_lanes, n_state))
         counters = np.zeros((n_lanes, N_COUNTERS), np.int64)
         index = np.empty(n_lanes, np.int64)
-        _chunk(ic * size, min(n, (ic + 1) * size), z, v, theta, omega, params, max_events,
-               outcomes, counts, final, states, counters, index, new_columns(), stop, law,
-               friction, cusp)
+        col = new_columns()
+        ic = next_task(counter)
+        while ic < n_tasks:
+            _chunk(ic * size, min(n, (ic + 1) * size), z, v, theta, omega, params, max_events,
+                   outcomes, counts, final, states, counters, index, col, stop, law, friction,
+                   cusp)
+            ic = next_task(counter)
     return outcomes, counts, final
 
 
@@ -228,12 +236,18 @@ def toss_batch_serial(z, v, theta, omega, params, max_events, stop, law, frictio
     outcomes, counts, final = _outputs(n)
     n_state = N_STATE_FRICTION if friction else N_STATE
     size = _task_size(n)
-    for ic in prange((n + size - 1) // size):
+    n_tasks = (n + size - 1) // size
+    counter = new_counter()
+    for _worker in prange(n_workers(n_tasks)):
         state = np.empty(n_state)
         counters = np.zeros(N_COUNTERS, np.int64)
         no_log = np.empty((0, N_LOG))
-        for i in range(ic * size, min(n, (ic + 1) * size)):
-            _launch(state, counters, z[i], v[i], theta[i], omega[i], friction)
-            res, _ = toss(state, counters, params, max_events, no_log, stop, law, friction, cusp)
-            _write(i, res, state, counters, outcomes, counts, final)
+        ic = next_task(counter)
+        while ic < n_tasks:
+            for i in range(ic * size, min(n, (ic + 1) * size)):
+                _launch(state, counters, z[i], v[i], theta[i], omega[i], friction)
+                res, _ = toss(state, counters, params, max_events, no_log, stop, law, friction,
+                              cusp)
+                _write(i, res, state, counters, outcomes, counts, final)
+            ic = next_task(counter)
     return outcomes, counts, final

@@ -39,6 +39,7 @@ from .columns import (LANES, begin_search, end_search, needs_resolve, new_column
                       search_pass)
 from .params import (C_EVENTS, C_IMPACTS, C_LIFTOFFS, C_SLIDES, N_STATE, P_BETA, P_K2, S_OMEGA,
                      S_T, S_THETA, S_TURNS, S_V, S_VX, S_Z)
+from .tasks import n_workers, new_counter, next_task
 
 # rows of the info table (float64, (N_INFO, n)); counts and event codes are exact in float64
 I_TIME, I_THETA, I_IMPACTS, I_SLIDES, I_LIFTOFFS, I_EVENT, I_Z0, I_THETA0, I_V0, I_OMEGA0 = range(10)
@@ -195,10 +196,14 @@ def step_batch_fx(states, counters, params, max_events, launches, draws, pos, ob
     cusp = literally(cusp)
     n = states.shape[0]
     n_chunks = (n + CHUNK - 1) // CHUNK
-    for c in prange(n_chunks):
-        step_rows(c * CHUNK, min(n, (c + 1) * CHUNK), states, counters, params, max_events,
-                  launches, draws, pos, obs, info, final_obs, final_info, codes, stop, law,
-                  friction, cusp)
+    counter = new_counter()
+    for _worker in prange(n_workers(n_chunks)):       # chunks claimed as threads free up
+        c = next_task(counter)
+        while c < n_chunks:
+            step_rows(c * CHUNK, min(n, (c + 1) * CHUNK), states, counters, params, max_events,
+                      launches, draws, pos, obs, info, final_obs, final_info, codes, stop, law,
+                      friction, cusp)
+            c = next_task(counter)
 
 
 @njit(cache=True)
