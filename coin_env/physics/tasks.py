@@ -6,8 +6,9 @@ issue #2556). On a shared machine one thread is often slowed for a while, and th
 then waits for it at the end of the loop. The batch kernels instead run a parallel loop of
 workers (``n_workers``), and each worker takes the next unclaimed task (``next_task``: an
 atomic fetch-and-add on the shared counter) until none is left, so a slowed thread simply
-runs fewer tasks. There are more workers than threads (numba's thread count is not known to
-cached code): a thread's first worker runs until the tasks are all claimed, and its others
+runs fewer tasks. There are more workers than threads, so the split works for any thread
+count without asking for it (``numba.get_num_threads()`` in compiled code stops numba
+caching it): a thread's first worker runs until the tasks are all claimed, and its others
 then find none. Which thread runs a task changes nothing in it: a task's tosses and their
 results are the same whoever runs them.
 """
