@@ -17,10 +17,10 @@ from .disc_flight import (advance_3d, circle_root, cross_z, curvature_3d, disc_e
 from .disc_friction import disc_friction_impulse
 from .disc_impact import (body_derivatives, disc_impulse, fixed_3d, lowest_derivatives,
                           outcome_3d, restitution_3d)
-from .disc_params import (C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, D_CONTACT, D_LX, D_LY, D_LZ,
-                          D_MODE, D_NX, D_NY, D_NZ, D_T, D_TRAPPED, D_TURN_A, D_VX, D_VY, D_VZ, D_Z,
-                          N_DCOUNTERS, N_DSTATE, Q_BETA, Q_CONTACT_TOL, Q_H, Q_I1, Q_I3,
-                          Q_MAX_ITER, Q_MU, Q_R, Q_SLIDE_TOL, Q_STOP)
+from .disc_params import (C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, C_TURNS, D_CONTACT, D_LX,
+                          D_LY, D_LZ, D_MODE, D_NX, D_NY, D_NZ, D_T, D_TRAPPED, D_TURN_A, D_VX,
+                          D_VY, D_VZ, D_Z, N_DCOUNTERS, N_DSTATE, Q_BETA, Q_CONTACT_TOL, Q_H,
+                          Q_I1, Q_I3, Q_MAX_ITER, Q_MU, Q_R, Q_SLIDE_TOL, Q_STOP)
 from .disc_slide import slide_3d
 from .flight import corner_lifts, lift_window, next_root
 from .jitcache import literal_entry
@@ -296,7 +296,7 @@ def _write_3d(i, res, state, counters, outcomes, counts, final):
     outcomes[i] = res
     for j in range(4):
         counts[i, j] = counters[C_IMPACTS + j]
-    counts[i, 4] = counters[6]
+    counts[i, 4] = counters[C_TURNS]
     counts[i, 5] = counters[C_EVENTS]
     final[i, 0] = state[D_T]
     final[i, 1] = state[D_Z]
