@@ -149,10 +149,17 @@ def lift_window(b, d2, d3, w4):
     else:
         n3 = -d3
         # each of the two negative terms takes at most half of the positive one
-        if bp > 0.0:
-            t = max(t, min(math.sqrt(3.0 * bp / n3), (12.0 * bp / w4) ** (1.0 / 3.0)))
+        t2 = 0.0
         if d2p > 0.0:
-            t = max(t, min(1.5 * d2p / n3, math.sqrt(6.0 * d2p / w4)))
+            t2 = min(1.5 * d2p / n3, math.sqrt(6.0 * d2p / w4))
+        if bp > 0.0:
+            t1 = math.sqrt(3.0 * bp / n3)
+            if t1 > t2:
+                # min(t1, cube root) can exceed t2 only if t1 does; otherwise the maximum
+                # is t2 whatever the cube root: the same number without the pow call (half
+                # the nickel's lift windows; x1.012 per toss, docs/speed.md)
+                t = min(t1, (12.0 * bp / w4) ** (1.0 / 3.0))
+        t = max(t, t2)
     return 0.5 * t
 
 

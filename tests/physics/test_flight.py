@@ -51,3 +51,51 @@ def test_lift_window_at_a_liftoff_point_is_positive():
     # a = U = f'' = 0, f''' > 0: the paper's bound gives a zero step, the window does not
     assert next_root(0.0, 0.0, 2.0) == 0.0
     assert lift_window(0.0, 0.0, 1.0, 16.0) > 0.0
+
+
+def _lift_window_reference(b, d2, d3, w4):
+    """``lift_window`` as it was written before its cube root was skipped (fourth stop to
+    tenth): every term computed, in the same order."""
+    if w4 <= 0.0:
+        return 0.0
+    bp = b if b > 0.0 else 0.0
+    d2p = d2 if d2 > 0.0 else 0.0
+    t = 0.0
+    if d3 >= 0.0:
+        if bp > 0.0:
+            t = max(t, (24.0 * bp / w4) ** (1.0 / 3.0))
+        if d2p > 0.0:
+            t = max(t, math.sqrt(12.0 * d2p / w4))
+        if d3 > 0.0:
+            t = max(t, 4.0 * d3 / w4)
+    else:
+        n3 = -d3
+        if bp > 0.0:
+            t = max(t, min(math.sqrt(3.0 * bp / n3), (12.0 * bp / w4) ** (1.0 / 3.0)))
+        if d2p > 0.0:
+            t = max(t, min(1.5 * d2p / n3, math.sqrt(6.0 * d2p / w4)))
+    return 0.5 * t
+
+
+_SCALES = st.sampled_from([0.0, 1e-300, 1e-200, 1e-16, 1e-9, 1e-3, 1.0, 1e3, 1e9])
+
+
+@given(b=st.floats(-2.0, 2.0), d2=st.floats(-5.0, 5.0), d3=st.floats(-5.0, 5.0),
+       w4=st.floats(0.0, 1e6), sb=_SCALES, s2=_SCALES, s3=_SCALES)
+@settings(max_examples=2000)
+def test_lift_window_skips_its_cube_root_only_where_it_cannot_matter(b, d2, d3, w4, sb, s2, s3):
+    # the compiled window is the reference formula bit for bit (the batch kernel's outcomes
+    # rest on it), over scales from subnormal-adjacent to huge, both signs of d3
+    args = (b * sb, d2 * s2, d3 * s3, w4)
+    assert lift_window(*args) == _lift_window_reference(*args)
+
+
+@pytest.mark.parametrize("b, d2, d3, w4", [
+    (1.0, 0.0, -1.0, 16.0),          # no d2 term: the cube root decides
+    (1e-12, 2.0, -1e-3, 16.0),       # t1 below the d2 term: skipped
+    (3.0, 1e-12, -1.0, 1.0),         # t1 above it: computed
+    (0.75, 1.0, -1.0, 1.0),          # t1 = sqrt(2.25) = 1.5 = 1.5 d2 / n3 = t2: equal, skipped
+    (0.0, 1.0, -1.0, 1.0),           # no b term
+])
+def test_lift_window_cube_root_skip_cases(b, d2, d3, w4):
+    assert lift_window(b, d2, d3, w4) == _lift_window_reference(b, d2, d3, w4)
