@@ -10,7 +10,7 @@ disassembles to put the samples on instructions. Numba inlines most of the
 kernel, so a "function" here is what is left as its own symbol: ``columns._pass`` (the
 vectorised search pass: probe and flight), ``lanes._chunk`` (the lanes' scalar resolve,
 impacts and event bookkeeping, with ``kernel.flight_resolve`` inlined),
-``kernel._lift_steps``, ...
+``kernel.lift_steps``, ...
 
 Needs ``perf`` and ``objdump`` (binutils) on the PATH and permission to profile this
 process (``perf_event_paranoid`` <= 2 for one's own processes). Compiles into a fresh

@@ -6,41 +6,55 @@ each needing the previous one's result (docs/speed.md), so one chain at a time l
 of the core idle. During a search a lane's flight state (t, Z, V, theta, omega, turns),
 its search's u_rest (``kernel.flight_begin``) and iteration count live in the columns of
 one flat array (``new_columns``; row ``F_*``, lane j at ``_at(F_*, j)``). A pass
-(``search_pass``) runs one iteration of every lane in three loops without branches, which
-LLVM vectorises (AVX2: four lanes per instruction):
+(``search_pass``) runs one iteration of every lane in four loops, three of them without
+branches, which LLVM vectorises (four lanes per instruction):
 
 1. ``kernel.probe_values`` of every lane, into the probe rows: sin/cos of theta in a loop
    of their own (fewer values live at once, fewer register spills: x1.01-1.03), then
    ``kernel.probe_corners`` (the corners' contact rules and eq.-(7) roots, the step);
-2. where ``kernel.flight_resolve`` would only fly a live lane on (Z <= 1, no corner in
-   contact or lifting, iterations left), that flight: the Case-2 step (``flight.flown``,
-   the function ``flight.advance`` applies), or where the centre would rise past Z = 1
-   first (``kernel.rises_past_unit``) the flight to its falling crossing of Z = 1
-   (``flight.drop_to_unit_height``'s operations, selected for those lanes).
+2. for the lanes with a lifting corner and none in contact, ``kernel.lift_steps`` (the
+   step with the lifting corners' lift windows, ``flight_resolve``'s call), a scalar loop;
+3. where ``kernel.flight_resolve`` would only fly a live lane on (Z <= 1, no corner in
+   contact, iterations left), that flight: the Case-2 step (``flight.flown``, the function
+   ``flight.advance`` applies), or where the centre would rise past Z = 1 first
+   (``kernel.rises_past_unit``) the flight to its falling crossing of Z = 1
+   (``flight.drop_to_unit_height``'s operations, selected for those lanes); and, in the
+   batch (``chain``), where the iteration is an impact and all that follows it until the
+   next search (``_impact``: one corner approaching, E >= 1 after it, events left), that
+   impact and the next search's start, in the columns.
 
-The lanes it leaves (``needs_resolve``: a contact, a lifting corner, the budget; about
-1 iteration in 4.5 on the nickel) run ``resolve``: the columns into the toss's state,
+The lanes it leaves (``needs_resolve``: the toss's last impact, a slide, two corners in
+contact, the budget, and in the vector env every contact; on the nickel 1.03 per toss of
+60 iterations) run ``resolve``: the columns into the toss's state,
 ``kernel.flight_resolve`` with the probe values, and the state back. A search that starts
 above Z = 1 makes its first iteration, Case 1, in ``begin_search``. Between searches a
 lane's toss runs serially on its state (the caller's).
 
-Same results, toss for toss, as ``kernel.toss``: a search's iterations are the same float
-operations on the same values in the same order, whether they run in the columns or in
-``flight_resolve`` (``flown`` is ``advance``'s arithmetic; the selects keep a lane's old
-values where it does not move); only the order in which *different* tosses' operations
-run changes. The iteration counter of a toss (C_ITERATIONS) gets the iterations run in
-the columns when its lane next runs ``resolve``, always before the search's event.
+Same results, toss for toss, as ``kernel.toss``: a search's iterations, and a chained
+impact, are the same float operations on the same values in the same order, whether they
+run in the columns or in ``flight_resolve`` and the toss's loop (``flown`` is
+``advance``'s arithmetic, ``_impact`` calls the functions of the impact, the stop rule and
+``flight_begin``; the selects keep a lane's old values where it does not move); only
+the order in which *different* tosses' operations run changes. A toss's counters get the
+iterations, events and impacts run in the columns when its lane next runs ``resolve``,
+always before the toss's next event outside them.
+
+The contact rules are combined as booleans (``&``, ``|``), which AVX-512's mask registers
+hold (this machine: docs/speed.md); on AVX2 alone LLVM packs them between comparisons,
+and float flags (and = min, or = max) were the faster form there.
 """
 
 import numpy as np
 from numba import literal_unroll, njit
 
 from .codes import BUDGET
-from .flight import drop_to_unit_height, flag, flown, sincos, unit_speed
+from .flight import corner_geometry, drop_to_unit_height, flown, sincos, unit_speed
+from .impact import energy_of, impulsed
 from .kernel import (CONTINUE, N_PROBE, Q_CONTACT, Q_COS, Q_LIFT, Q_SIN, Q_STEP, flight_begin,
-                     flight_resolve, probe_corners, rises_past_unit)
-from .params import (C_ITERATIONS, P_CONTACT_TOL, P_COSB, P_MAX_ITER, P_SINB, S_OMEGA, S_T,
-                     S_THETA, S_TURNS, S_V, S_Z)
+                     flight_resolve, lift_steps, probe_corners, rest_speed, rises_past_unit)
+from .params import (C_EVENTS, C_IMPACTS, C_ITERATIONS, P_CONTACT_TOL, P_COSB, P_GAMMA, P_K2,
+                     P_MAX_ITER, P_SINB, P_SLIDE_TOL, S_CORNER, S_OMEGA, S_T, S_THETA, S_TURNS,
+                     S_V, S_Z)
 
 LANES = 16         # tosses interleaved per thread (docs/speed.md, the table of K)
 
@@ -48,7 +62,11 @@ LANES = 16         # tosses interleaved per thread (docs/speed.md, the table of 
 # its iterations not yet in its counters, 1.0 while it holds a search; kernel.probe_values
 # (N_PROBE rows); 1.0 if its iteration is left to ``resolve``
 F_T, F_Z, F_V, F_THETA, F_OMEGA, F_TURNS, F_VREST, F_ITERS, F_PENDING, F_LIVE = range(10)
-F_PROBE = 10
+# the impacts chained in the columns (``_pass``): the toss's events so far, its impacts not
+# yet in its counters, the corner of its last impact
+F_EVENTS, F_IMPACTS, F_CORNER = 10, 11, 12
+F_LIFTED = 13      # the step with the lifting corners' bounds (kernel.lift_steps)
+F_PROBE = 14
 F_NEED = F_PROBE + N_PROBE
 assert (Q_SIN, Q_COS, Q_STEP, Q_CONTACT, Q_LIFT) == tuple(range(N_PROBE))   # resolve's tuple
 N_ROWS = F_NEED + 1
@@ -74,9 +92,12 @@ def new_columns():
 
 
 @njit(cache=True, error_model="numpy")
-def _pass(col, sinb, cosb, tol, max_iter):
-    """``search_pass``'s three vectorised loops (error_model="numpy": a division that
-    cannot raise, which vectorising needs; idle lanes' values are never used)."""
+def _pass(col, sinb, cosb, tol, max_iter, chain=0.0, k2=0.0, gamma=0.0, slide_tol=0.0,
+          max_events=0.0):
+    """``search_pass``'s four loops (error_model="numpy": a division that cannot raise,
+    which vectorising needs; idle lanes' values are never used). ``chain`` 1.0 takes the
+    impacts ``_impact`` allows (with the coin's k^2, gamma, slide_tol and the toss's event
+    budget ``max_events``); 0.0 takes none."""
     for lane in range(LANES):
         st, ct = sincos(col[_at(F_THETA, lane)])
         col[_at(F_PROBE + Q_SIN, lane)] = st
@@ -88,37 +109,93 @@ def _pass(col, sinb, cosb, tol, max_iter):
         for j in literal_unroll(_PROBE_ROWS):
             col[_at(F_PROBE + j, lane)] = q[j]
     for lane in range(LANES):
+        # the lifting corners' bounds (kernel.flight_resolve's lift_steps, with its
+        # arguments) where they are what the iteration does: no corner in contact
+        lifts = col[_at(F_PROBE + Q_LIFT, lane)]
+        if lifts > 0.0 and col[_at(F_PROBE + Q_CONTACT, lane)] == 0.0:
+            om = col[_at(F_OMEGA, lane)]
+            col[_at(F_LIFTED, lane)] = lift_steps(
+                int(lifts), col[_at(F_PROBE + Q_STEP, lane)], col[_at(F_Z, lane)],
+                col[_at(F_V, lane)], om, col[_at(F_PROBE + Q_SIN, lane)],
+                col[_at(F_PROBE + Q_COS, lane)], sinb, cosb, 0.5 * (1.0 + om * om))
+    for lane in range(LANES):
         t, z, v = col[_at(F_T, lane)], col[_at(F_Z, lane)], col[_at(F_V, lane)]
         th, om = col[_at(F_THETA, lane)], col[_at(F_OMEGA, lane)]
         turns, iters = col[_at(F_TURNS, lane)], col[_at(F_ITERS, lane)]
-        step = col[_at(F_PROBE + Q_STEP, lane)]
-        move = min(min(min(flag(z <= 1.0), flag(iters < max_iter)), col[_at(F_LIVE, lane)]),
-                   min(flag(col[_at(F_PROBE + Q_CONTACT, lane)] == 0.0),
-                       flag(col[_at(F_PROBE + Q_LIFT, lane)] == 0.0)))
+        step, mask = col[_at(F_PROBE + Q_STEP, lane)], col[_at(F_PROBE + Q_CONTACT, lane)]
+        lifted = col[_at(F_LIFTED, lane)]         # loaded for every lane: a select, no branch
+        step = lifted if col[_at(F_PROBE + Q_LIFT, lane)] > 0.0 else step
+        live, vrest = col[_at(F_LIVE, lane)], col[_at(F_VREST, lane)]
+        keep = (z <= 1.0) & (iters < max_iter) & (live > 0.0) & (mask == 0.0)
         # the excursion (kernel.rises_past_unit): flight.drop_to_unit_height from below,
         # unit_crossing's rising form t = V + r (V > 0), to Z = 1 and V = -r
-        rise = flag(rises_past_unit(z, v, step)) > 0.0
+        rise = rises_past_unit(z, v, step)
         r = unit_speed(z, v)
         t1, z1, v1, th1, turns1 = flown(t, z, v, th, om, turns, v + r if rise else step)
         z1 = 1.0 if rise else z1
         v1 = -r if rise else v1
-        keep = move > 0.0
+        # an impact chained in the columns (_impact)
+        events, corner = col[_at(F_EVENTS, lane)], col[_at(F_CORNER, lane)]
+        go, vi, omi, vrest1, hit = _impact(z, v, om, col[_at(F_PROBE + Q_SIN, lane)],
+                                           col[_at(F_PROBE + Q_COS, lane)], mask, vrest,
+                                           sinb, cosb, k2, gamma, slide_tol)
+        take = (go & (chain > 0.0) & (live > 0.0) & (z <= 1.0) & (iters < max_iter)
+                & (events < max_events))
+        move = 1.0 if keep else 0.0
+        go = 1.0 if take else 0.0
         col[_at(F_T, lane)] = t1 if keep else t
         col[_at(F_Z, lane)] = z1 if keep else z
-        col[_at(F_V, lane)] = v1 if keep else v
+        col[_at(F_V, lane)] = v1 if keep else (vi if take else v)
         col[_at(F_THETA, lane)] = th1 if keep else th
         col[_at(F_TURNS, lane)] = turns1 if keep else turns
-        col[_at(F_ITERS, lane)] = iters + move
-        col[_at(F_PENDING, lane)] = col[_at(F_PENDING, lane)] + move
-        col[_at(F_NEED, lane)] = col[_at(F_LIVE, lane)] - move
+        col[_at(F_OMEGA, lane)] = omi if take else om
+        col[_at(F_VREST, lane)] = vrest1 if take else vrest
+        col[_at(F_ITERS, lane)] = 0.0 if take else iters + move
+        col[_at(F_PENDING, lane)] = col[_at(F_PENDING, lane)] + (move + go)
+        col[_at(F_EVENTS, lane)] = events + go
+        col[_at(F_IMPACTS, lane)] = col[_at(F_IMPACTS, lane)] + go
+        col[_at(F_CORNER, lane)] = hit if take else corner
+        col[_at(F_NEED, lane)] = live - (move + go)
 
 
 @njit(cache=True, inline="always")
-def search_pass(col, params):
+def _impact(z, v, om, st, ct, mask, vrest, sinb, cosb, k2, gamma, slide_tol):
+    """The impact of a lane's contact and the next search's u_rest, where they are the whole
+    of what ``resolve`` and the toss's loop would do: (1.0 if so else 0.0, V, omega, u_rest,
+    the corner). So: exactly one corner in contact (``mask``), approaching (U < -u_rest), and
+    E >= 1 after the impact (the stop rule of Sec. II not met); ``_pass`` adds Z <= 1 and the
+    iterations and events left. The functions the one-toss path calls for them:
+    ``flight.corner_geometry`` and ``impact.impulsed`` (``flight_resolve``'s impact through
+    ``impact.apply_impulse``, eqs. 10-11, with the paper's constant gamma),
+    ``impact.energy_of`` (``kernel.is_fixed``'s ``impact.energy``, eq. 2) and
+    ``kernel.rest_speed`` (``kernel.flight_begin``'s)."""
+    # the corner of the mask (1, 2, 4, 8: corner 0..3), its signs and lever arm
+    hit = 3.0
+    hit = 2.0 if mask == 4.0 else hit
+    hit = 1.0 if mask == 2.0 else hit
+    hit = 0.0 if mask == 1.0 else hit
+    j1 = 1.0 if hit >= 2.0 else -1.0                # flight.corner_signs, without branches
+    j2 = 1.0 if (hit == 1.0) | (hit == 3.0) else -1.0
+    _, y = corner_geometry(z, st, ct, sinb, cosb, j1, j2)
+    u = v + y * om
+    v1, om1 = impulsed(v, om, y, u, k2, gamma)      # restitution's constant law: gamma
+    e = energy_of(z, v1, om1, k2)
+    one = (mask == 1.0) | (mask == 2.0) | (mask == 4.0) | (mask == 8.0)
+    go = one & (u < -vrest) & (e >= 1.0)
+    return go, v1, om1, rest_speed(slide_tol, e), hit
+
+
+@njit(cache=True, inline="always")
+def search_pass(col, params, chain=0.0, max_events=0.0):
     """One flight-search iteration of every live lane (module docstring): the lanes that
-    only advance do so in the columns; ``needs_resolve`` tells the others."""
+    only advance do so in the columns; ``needs_resolve`` tells the others. With
+    ``chain`` 1.0 the impacts that ``_impact`` allows are taken in the columns too (the
+    batch, whose callers use only the paper's stop rule and restitution, without friction
+    or the simultaneous cusp; ``max_events``: ``kernel.toss``'s event budget); 0.0 leaves
+    every contact to ``resolve`` (the vector env, one event per step)."""
     _pass(col, params[P_SINB], params[P_COSB], params[P_CONTACT_TOL],
-          float(int(params[P_MAX_ITER])))
+          float(int(params[P_MAX_ITER])), chain, params[P_K2], params[P_GAMMA],
+          params[P_SLIDE_TOL], max_events)
 
 
 @njit(cache=True, inline="always")
@@ -155,6 +232,8 @@ def begin_search(col, lane, state, counters, params, friction):
     col[_at(F_ITERS, lane)] = iters
     col[_at(F_PENDING, lane)] = 0.0
     col[_at(F_LIVE, lane)] = 1.0
+    col[_at(F_EVENTS, lane)] = float(counters[C_EVENTS])
+    col[_at(F_IMPACTS, lane)] = 0.0
 
 
 @njit(cache=True, inline="always")
@@ -169,7 +248,8 @@ def resolve(col, lane, state, counters, params, law, friction, cusp):
     """The lane's iteration left by ``search_pass``, on its toss's ``state`` / ``counters``:
     CONTINUE, the event code, or BUDGET once the search's ``max_iter`` iterations have run
     without an event (``kernel._flight``'s rule). The state gets the columns' flight state
-    first, and the columns the state after an iteration that goes on."""
+    first (with omega, the last corner hit and the counts of the impacts chained since the
+    last resolve), and the columns the state after an iteration that goes on."""
     state[S_T] = col[_at(F_T, lane)]            # the flight values _store_flight stores
     state[S_Z] = col[_at(F_Z, lane)]
     state[S_V] = col[_at(F_V, lane)]
@@ -177,6 +257,12 @@ def resolve(col, lane, state, counters, params, law, friction, cusp):
     state[S_TURNS] = col[_at(F_TURNS, lane)]
     counters[C_ITERATIONS] += int(col[_at(F_PENDING, lane)])
     col[_at(F_PENDING, lane)] = 0.0
+    if col[_at(F_IMPACTS, lane)] > 0.0:             # impacts chained in the columns
+        state[S_OMEGA] = col[_at(F_OMEGA, lane)]
+        state[S_CORNER] = col[_at(F_CORNER, lane)]
+        counters[C_IMPACTS] += int(col[_at(F_IMPACTS, lane)])
+        counters[C_EVENTS] = int(col[_at(F_EVENTS, lane)])
+        col[_at(F_IMPACTS, lane)] = 0.0
     if col[_at(F_ITERS, lane)] >= float(int(params[P_MAX_ITER])):
         return BUDGET
     col[_at(F_ITERS, lane)] += 1.0

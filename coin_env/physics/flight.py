@@ -46,21 +46,16 @@ def next_root(a, b, c):
 
 
 @njit(cache=True, inline="always")
-def next_root_select(a, b, c):
+def next_root_select(a, b, c, c4):
     """``next_root`` without branches: the same operations, its clamp of a < 0 and its
-    choice on the sign of b as selects (the vectorised flight probe, kernel.probe_values)."""
+    choice on the sign of b as selects (the vectorised flight probe, kernel.probe_values).
+
+    ``c4`` is 4 c, computed once for the four corners: a c4 is next_root's 4 a c bit for
+    bit (4 a and 4 c are exact, so both products round the same number)."""
     a = 0.0 if a < 0.0 else a
-    d = math.sqrt(b * b + 4.0 * a * c)
+    d = math.sqrt(b * b + a * c4)
     neg = b < 0.0
     return (2.0 * a if neg else b + d) / (d - b if neg else 2.0 * c)
-
-
-@njit(cache=True, inline="always")
-def flag(cond):
-    """A condition as the float 1.0 or 0.0. The vectorised flight probe combines its
-    conditions as such flags (and = min, or = max, not = 1 - x): they stay in the vector
-    registers' 64-bit lanes, where booleans get packed and unpacked between comparisons."""
-    return 1.0 if cond else 0.0
 
 
 # fdlibm's minimax polynomials for sin and cos on [-pi/4, pi/4] (__kernel_sin, __kernel_cos)
@@ -93,32 +88,27 @@ def sincos(x):
     c = 1.0 - 0.5 * r2 + r4 * pc
     # quadrant q (0..4 on the domain; 4 is 0), selected without branches and without
     # converting q to an integer (AVX2 has no vector double -> int64): q = 0: (s, c),
-    # 1: (c, -s), 2: (-s, -c), 3: (-c, s); the comparisons as ``flag`` floats, the signs
-    # as exact factors +-1. Outside the domain (-pi/4 <= x < 9 pi/4) the signs would be
-    # wrong; the kernel's angles are reduced (``reduced``, exact for the launch range's
+    # 1: (c, -s), 2: (-s, -c), 3: (-c, s); the signs by selects of -x (the same number as
+    # the factor -1 of earlier versions). Outside the domain (-pi/4 <= x < 9 pi/4) the
+    # signs would be wrong; the kernel's angles are reduced (``reduced``, exact for the launch range's
     # |theta| <= params.THETA_DROP_MAX; tests/physics/test_core_defects.py). q mod 4 as a
     # float would lift the restriction but measured 6-9 % slower (docs/speed.md)
-    odd = max(flag(q == 1.0), flag(q == 3.0))
-    sin_neg = min(flag(q >= 2.0), flag(q <= 3.0))
-    cos_neg = min(flag(q >= 1.0), flag(q <= 2.0))
-    sin_x = (c if odd > 0.0 else s) * (1.0 - 2.0 * sin_neg)
-    cos_x = (s if odd > 0.0 else c) * (1.0 - 2.0 * cos_neg)
+    odd = (q == 1.0) | (q == 3.0)
+    sin_x = c if odd else s
+    cos_x = s if odd else c
+    sin_x = -sin_x if (q >= 2.0) & (q <= 3.0) else sin_x
+    cos_x = -cos_x if (q >= 1.0) & (q <= 2.0) else cos_x
     return sin_x, cos_x
-
-
-@njit(cache=True, inline="always")
-def lift_flag(d2, jerk, eps2):
-    """``corner_lifts`` as a ``flag``: 1.0 if the corner leaves the floor, else 0.0."""
-    return max(flag(d2 > eps2), min(flag(d2 >= -eps2), flag(jerk > 0.0)))
 
 
 @njit(cache=True, inline="always")
 def corner_lifts(d2, jerk, eps2):
     """A corner touching the floor leaves it: its free acceleration d2 = -1 + Z_c omega^2
     exceeds eps2, or d2 is within eps2 of 0 and its jerk is positive. The one rule of
-    the flight search (kernel._corner_rules, as ``lift_flag``), of sliding with friction
-    (friction._lifting) and of the disc's contact search."""
-    return lift_flag(d2, jerk, eps2) > 0.0
+    the flight search (kernel._corner_rules), of sliding with friction (friction._lifting)
+    and of the disc's contact search. Without branches (the probe evaluates it for 16
+    lanes at once)."""
+    return (d2 > eps2) | ((d2 >= -eps2) & (jerk > 0.0))
 
 
 @njit(cache=True)
@@ -140,12 +130,14 @@ def lift_window(b, d2, d3, w4):
     t = 0.0
     if d3 >= 0.0:
         # all lower-order terms non-negative: term_i >= w4 s^4/24 up to T_i
-        if bp > 0.0:
-            t = max(t, (24.0 * bp / w4) ** (1.0 / 3.0))
         if d2p > 0.0:
             t = max(t, math.sqrt(12.0 * d2p / w4))
         if d3 > 0.0:
             t = max(t, 4.0 * d3 / w4)
+        if bp > 0.0:
+            y = 24.0 * bp / w4
+            if not y < _CUBE_BELOW * (t * t * t):       # else its cube root is below t
+                t = max(t, y ** (1.0 / 3.0))
     else:
         n3 = -d3
         # each of the two negative terms takes at most half of the positive one
@@ -158,9 +150,21 @@ def lift_window(b, d2, d3, w4):
                 # min(t1, cube root) can exceed t2 only if t1 does; otherwise the maximum
                 # is t2 whatever the cube root: the same number without the pow call (half
                 # the nickel's lift windows; x1.012 per toss, docs/speed.md)
-                t = min(t1, (12.0 * bp / w4) ** (1.0 / 3.0))
+                y = 12.0 * bp / w4
+                if y > _CUBE_ABOVE * (t1 * t1 * t1):    # the cube root is above t1
+                    t = t1
+                elif not y < _CUBE_BELOW * (t2 * t2 * t2):  # else the maximum is t2
+                    t = min(t1, y ** (1.0 / 3.0))
         t = max(t, t2)
     return 0.5 * t
+
+
+# lift_window's cube roots, y ** (1/3), decide nothing where y is this far from c^3 for
+# the number c they are compared with: the cube root is then below (above) c. pow with the
+# rounded exponent 1/3 is within 1.5e-14 of the true cube root for any double y (1.9e-17
+# |ln y| + an ulp), c^3 within 3 ulp of its value: 1e-12 leaves a margin of 20 in the root
+_CUBE_BELOW = 1.0 - 1e-12
+_CUBE_ABOVE = 1.0 + 1e-12
 
 
 @njit(cache=True, inline="always")
@@ -180,8 +184,8 @@ def reduced(th, turns):
     lo = r < 0.0
     r = r + TWO_PI if lo else r
     n = n - 1.0 if lo else n
-    out = max(flag(th >= TWO_PI), flag(th < 0.0))
-    return (r if out > 0.0 else th), turns + (n if out > 0.0 else 0.0)
+    out = (th >= TWO_PI) | (th < 0.0)
+    return (r if out else th), turns + (n if out else 0.0)
 
 
 @njit(cache=True, inline="always")

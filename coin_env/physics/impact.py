@@ -54,8 +54,13 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
 @njit(cache=True, inline="always")
 def energy(state, k2):
     """Mechanical energy, eq. (2): E = Z + V^2/2 + k^2 omega^2/2."""
-    v, om = state[S_V], state[S_OMEGA]
-    return state[S_Z] + 0.5 * v * v + 0.5 * k2 * om * om
+    return energy_of(state[S_Z], state[S_V], state[S_OMEGA], k2)
+
+
+@njit(cache=True, inline="always")
+def energy_of(z, v, om, k2):
+    """``energy`` of (Z, V, omega)."""
+    return z + 0.5 * v * v + 0.5 * k2 * om * om
 
 
 @njit(cache=True, inline="always")
@@ -65,9 +70,14 @@ def apply_impulse(state, y, u, k2, e):
     With restitution e the corner leaves with u'' = -e u; e = 0 is the plastic
     projection that starts sliding. The energy change is eq. (13).
     """
+    state[S_V], state[S_OMEGA] = impulsed(state[S_V], state[S_OMEGA], y, u, k2, e)
+
+
+@njit(cache=True, inline="always")
+def impulsed(v, om, y, u, k2, e):
+    """``apply_impulse`` on (V, omega): (V, omega) after the impact."""
     f = (1.0 + e) * u / (k2 + y * y)
-    state[S_V] -= k2 * f          # eq. (10)
-    state[S_OMEGA] -= y * f       # eq. (11)
+    return v - k2 * f, om - y * f         # eqs. (10), (11)
 
 
 @njit(cache=True)

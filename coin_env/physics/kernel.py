@@ -25,7 +25,7 @@ from numba import literally, njit
 from .codes import (BUDGET, EDGE, FIXED, FLIGHT, HEADS, IMPACT, LAUNCH, NOT_FIXED, SLIDE_START,
                     SLIDING, TAILS, TRUNCATED)
 from .friction import entry_impulse, friction_impulse, glide, slide_friction, tangential_impulse
-from .flight import (advance, corner_geometry, corner_signs, drop_to_unit_height, flag, lift_flag,
+from .flight import (advance, corner_geometry, corner_lifts, corner_signs, drop_to_unit_height,
                      lift_window, next_root, next_root_select, reduce_angle, sincos)
 from .impact import apply_impulse, energy, restitution, settled, slide, two_point_impulse
 from .params import (CUSP_SIMULTANEOUS, C_EVENTS, C_IMPACTS, C_ITERATIONS, C_SLIDES, P_BETA,
@@ -75,31 +75,37 @@ def flight_begin(state, params, friction=0):
     e_scale = energy(state, params[P_K2])
     if friction:
         e_scale += 0.5 * state[S_VX] * state[S_VX]         # the total energy sets the speed scale
-    return params[P_SLIDE_TOL] * math.sqrt(2.0 * e_scale)
+    return rest_speed(params[P_SLIDE_TOL], e_scale)
 
 
 @njit(cache=True, inline="always")
-def _corner_rules(a, u, y, z, om, om2, eps2, curv, vrest, atol):
+def rest_speed(slide_tol, e):
+    """``flight_begin``'s u_rest = slide_tol sqrt(2E) for the energy E."""
+    return slide_tol * math.sqrt(2.0 * e)
+
+
+@njit(cache=True, inline="always")
+def _corner_rules(a, u, y, z, om, om2, eps2, curv, curv4, vrest, atol):
     """The contact rules of one corner (height a, lever arm y, vertical speed u), without
-    branches: (in contact, lifting off the floor, eq.-(7) root), the first two as
-    ``flight.flag`` values (1.0 / 0.0).
+    branches: (in contact, lifting off the floor, eq.-(7) root), the first two booleans.
 
     In contact: within ``atol`` = min(contact_tol, 1e-6: ``_NEAR``) of the floor and
     approaching (u < -vrest) or resting (|u| <= vrest) while the floor must push on it
-    (not ``flight.corner_lifts``, here as ``lift_flag``: free acceleration
+    (not ``flight.corner_lifts``: free acceleration
     f2 = -1 + Z_c omega^2 < 0, or f2 ~ 0 and jerk <= 0). Lifting: within 1e-6,
     ``corner_lifts`` and u >= -vrest (such a corner is never in contact); its bound is
-    max(root, ``lift_window``), taken by ``_lift_steps``. The root is
+    max(root, ``lift_window``), taken by ``lift_steps``. The root is
     ``flight.next_root_select``, ``next_root`` operation for operation. These are the float
     operations and comparisons of the loop over corners they replaced, so the bits are the
     same.
     """
     d2 = -1.0 + (z - a) * om2                               # f2 of the free corner
-    jerk = -y * om * om2
-    lifting = lift_flag(d2, jerk, eps2)
-    contact = min(flag(a <= atol), max(flag(u < -vrest), min(flag(u <= vrest), 1.0 - lifting)))
-    lift = min(min(flag(a <= _NEAR), lifting), flag(u >= -vrest))
-    return contact, lift, next_root_select(a, u, curv)
+    # corner_lifts looks at the jerk -y omega^3 only for its sign, which is that of -y omega
+    # (omega^2 >= 0; where it underflows to 0, d2 = -1 and the jerk is not looked at)
+    lifting = corner_lifts(d2, -y * om, eps2)
+    contact = (a <= atol) & ((u < -vrest) | ((u <= vrest) & (not lifting)))
+    lift = (a <= _NEAR) & lifting & (u >= -vrest)
+    return contact, lift, next_root_select(a, u, curv, curv4)
 
 
 @njit(cache=True, inline="always")
@@ -125,6 +131,7 @@ def probe_corners(z, v, om, st, ct, sinb, cosb, vrest, tol):
     """``probe_values`` from sin and cos of theta (``st``, ``ct``)."""
     om2 = om * om
     curv = 0.5 * (1.0 + om2)                                # eq. (8) bound
+    curv4 = 4.0 * curv
     eps2 = 1e-12 * (1.0 + om2)
     atol = min(tol, _NEAR)
     sm = st * cosb - ct * sinb          # sin(theta - beta): corners j2 = -1
@@ -132,20 +139,29 @@ def probe_corners(z, v, om, st, ct, sinb, cosb, vrest, tol):
     cm = ct * cosb + st * sinb          # cos(theta - beta)
     cp = ct * cosb - st * sinb          # cos(theta + beta)
     # corners 0..3 (flight.corner_signs): height z + j1 sin, lever arm y = j1 cos, U = V + y om
-    c0, l0, t0 = _corner_rules(z - sm, v - cm * om, -cm, z, om, om2, eps2, curv, vrest, atol)
-    c1, l1, t1 = _corner_rules(z - sp, v - cp * om, -cp, z, om, om2, eps2, curv, vrest, atol)
-    c2, l2, t2 = _corner_rules(z + sm, v + cm * om, cm, z, om, om2, eps2, curv, vrest, atol)
-    c3, l3, t3 = _corner_rules(z + sp, v + cp * om, cp, z, om, om2, eps2, curv, vrest, atol)
+    c0, l0, t0 = _corner_rules(z - sm, v - cm * om, -cm,
+                               z, om, om2, eps2, curv, curv4, vrest, atol)
+    c1, l1, t1 = _corner_rules(z - sp, v - cp * om, -cp,
+                               z, om, om2, eps2, curv, curv4, vrest, atol)
+    c2, l2, t2 = _corner_rules(z + sm, v + cm * om, cm,
+                               z, om, om2, eps2, curv, curv4, vrest, atol)
+    c3, l3, t3 = _corner_rules(z + sp, v + cp * om, cp,
+                               z, om, om2, eps2, curv, curv4, vrest, atol)
     inf = math.inf
-    step = min(min(inf if max(c0, l0) > 0.0 else t0, inf if max(c1, l1) > 0.0 else t1),
-               min(inf if max(c2, l2) > 0.0 else t2, inf if max(c3, l3) > 0.0 else t3))
-    contact = (c0 + 2.0 * c1) + (4.0 * c2 + 8.0 * c3)
+    step = min(min(inf if (c0 | l0) else t0, inf if (c1 | l1) else t1),
+               min(inf if (c2 | l2) else t2, inf if (c3 | l3) else t3))
+    contact = _mask(c0, c1, c2, c3)
     # a lifting corner whose root already reaches the others' step cannot lower it,
-    # whatever its lift window (``_lift_steps``): its bit is left out
-    l0, l1 = min(l0, flag(t0 < step)), min(l1, flag(t1 < step))
-    l2, l3 = min(l2, flag(t2 < step)), min(l3, flag(t3 < step))
-    lifts = (l0 + 2.0 * l1) + (4.0 * l2 + 8.0 * l3)
+    # whatever its lift window (``lift_steps``): its bit is left out
+    lifts = _mask(l0 & (t0 < step), l1 & (t1 < step), l2 & (t2 < step), l3 & (t3 < step))
     return st, ct, step, contact, lifts
+
+
+@njit(cache=True, inline="always")
+def _mask(b0, b1, b2, b3):
+    """The bit mask (as a float) of four corner booleans: bit c = corner c."""
+    return ((1.0 if b0 else 0.0) + (2.0 if b1 else 0.0)) + ((4.0 if b2 else 0.0)
+                                                            + (8.0 if b3 else 0.0))
 
 
 @njit(cache=True, inline="always")
@@ -229,7 +245,7 @@ def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cus
         counters[C_SLIDES] += 1
         return SLIDE_START
     if probe[Q_LIFT] > 0.0:
-        step = _lift_steps(int(probe[Q_LIFT]), step, z, v, om, st, ct, sinb, cosb,
+        step = lift_steps(int(probe[Q_LIFT]), step, z, v, om, st, ct, sinb, cosb,
                            0.5 * (1.0 + om * om))
     if rises_past_unit(z, v, step):
         # the centre rises past Z = 1 before any corner can touch: no contact
@@ -256,7 +272,7 @@ def rises_past_unit(z, v, step):
 
 
 @njit(cache=True)
-def _lift_steps(lifts, step, z, v, om, st, ct, sinb, cosb, curv):
+def lift_steps(lifts, step, z, v, om, st, ct, sinb, cosb, curv):
     """The Case-2 step with the lifting corners (bits of ``lifts``) included: each one's
     bound is max(next_root, lift_window) (``flight_resolve``).
 
@@ -264,7 +280,8 @@ def _lift_steps(lifts, step, z, v, om, st, ct, sinb, cosb, curv):
     reaches ``step`` cannot lower the minimum whatever its lift window, so its window
     (two cube roots) is skipped: the minimum is the same number either way. The probe
     leaves such corners out of ``lifts`` already (``probe_values``), so most searches
-    never call this; the ``t < step`` test here repeats the rule.
+    never call this; the ``t < step`` test here repeats the rule. The lanes call it in
+    their pass (``columns._pass``), the one-toss path in ``flight_resolve``.
     """
     om2 = om * om
     w4 = om2 * om2

@@ -9,10 +9,12 @@ vectorised, the lanes' flight state in columns), so the core overlaps the indepe
 chains of neighbouring lanes.
 
 A lane holds one toss: its row of ``states`` and ``counters``, its index, and during a
-flight search its columns. Between flight searches a lane runs its toss serially
-(``_to_flight``: the budget rule, the stop rule, slides; the same functions
-``kernel.toss`` calls through ``next_event``). A lane whose toss ends writes its results
-and takes the chunk's next toss.
+flight search its columns. An impact followed by the next search is taken in the columns
+too (``columns._impact``: nine of the nickel's 10.5 events per toss; the paper's stop rule
+and restitution, without friction or the simultaneous cusp). Otherwise, between flight
+searches a lane runs its toss serially (``_to_flight``: the budget rule, the stop rule,
+slides; the same functions ``kernel.toss`` calls through ``next_event``). A lane whose
+toss ends writes its results and takes the chunk's next toss.
 
 Same results, toss for toss, as ``kernel.toss``: each toss runs the same compiled
 event functions on its own state in the same order (``kernel._flight`` is
@@ -34,8 +36,9 @@ from .columns import (LANES, begin_search, end_search, needs_resolve, new_column
 from .jitcache import literal_entry
 from .kernel import (CONTINUE, IN_FLIGHT, N_BATCH_COUNTS, N_FINAL, N_LOG, event_begin,
                      init_state, toss, toss_result, truncated_before)
-from .params import (C_EVENTS, C_IMPACTS, N_COUNTERS, N_STATE, N_STATE_FRICTION, P_BETA,
-                     S_OMEGA, S_T, S_THETA, S_TURNS, S_V, S_VX, S_Z)
+from .params import (CUSP_SIMULTANEOUS, C_EVENTS, C_IMPACTS, LAW_CONSTANT, N_COUNTERS, N_STATE,
+                     N_STATE_FRICTION, P_BETA, STOP_ENERGY, S_OMEGA, S_T, S_THETA, S_TURNS, S_V,
+                     S_VX, S_Z)
 from .tasks import n_workers, new_counter, next_task
 
 CHUNK = 4096       # tosses per thread task at most (``_task_size``)
@@ -115,6 +118,10 @@ def _chunk(lo, hi, z, v, theta, omega, params, max_events, outcomes, counts, fin
     """
     n_lanes = states.shape[0]
     beta = params[P_BETA]
+    # impacts chained in the columns (columns._chain_impact): the paper's stop rule and
+    # restitution, no friction, no simultaneous cusp
+    chain = 1.0 if (stop == STOP_ENERGY and law == LAW_CONSTANT and not friction
+                    and cusp != CUSP_SIMULTANEOUS) else 0.0
     nxt = lo
     live = 0
     for lane in range(n_lanes):
@@ -123,7 +130,7 @@ def _chunk(lo, hi, z, v, theta, omega, params, max_events, outcomes, counts, fin
         if got:
             live += 1
     while live > 0:
-        search_pass(col, params)
+        search_pass(col, params, chain, float(max_events))
         for lane in range(n_lanes):                     # the iterations the pass left
             if not needs_resolve(col, lane):
                 continue

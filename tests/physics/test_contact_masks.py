@@ -26,7 +26,7 @@ TOL = 1e-12
 def _reference(z, v, om, theta, vrest, tol=TOL, sinb=SINB, cosb=COSB):
     """(contact mask, lift mask, step): the a4ffff1 loop over corners; the lift mask holds
     the lifting corners whose eq.-(7) root is below the step (the others' windows cannot
-    lower it: ``kernel._lift_steps`` skips them)."""
+    lower it: ``kernel.lift_steps`` skips them)."""
     st, ct = _sincos(theta)
     om2 = om * om
     eps2 = 1e-12 * (1.0 + om2)
@@ -49,7 +49,7 @@ def _reference(z, v, om, theta, vrest, tol=TOL, sinb=SINB, cosb=COSB):
                 continue
         step = min(step, _root(a, u, curv))
     for c, t in lift_roots.items():
-        if t < step:        # a lift window that can lower the step (kernel._lift_steps)
+        if t < step:        # a lift window that can lower the step (kernel.lift_steps)
             lift |= 1 << c
     return contact, lift, step
 

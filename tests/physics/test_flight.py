@@ -99,3 +99,27 @@ def test_lift_window_skips_its_cube_root_only_where_it_cannot_matter(b, d2, d3, 
 ])
 def test_lift_window_cube_root_skip_cases(b, d2, d3, w4):
     assert lift_window(b, d2, d3, w4) == _lift_window_reference(b, d2, d3, w4)
+
+
+def _near_cube_cases():
+    # lift_window's cube roots where y sits within a few 1e-13 of t^3 for the number t
+    # they are compared with, on both sides of its 1e-12 margin (_CUBE_BELOW, _CUBE_ABOVE)
+    cases = []
+    for t in (1e-5, 0.3, 1.0, 7.0):
+        for rel in (-1e-11, -2e-12, -1e-12, -5e-13, -1e-15, 0.0, 1e-15, 5e-13, 1e-12, 2e-12, 1e-11):
+            y = t ** 3 * (1.0 + rel)
+            w4 = 16.0
+            # d3 >= 0: the d2 term is t, the cube root's y = 24 b / w4
+            cases.append((y * w4 / 24.0, t * t * w4 / 12.0, 0.0, w4))
+            # d3 < 0: t1 = sqrt(3 b / n3) = t with y = 12 b / w4 next to t1^3 ...
+            b = y * w4 / 12.0
+            cases.append((b, 0.0, -3.0 * b / (t * t), w4))
+            # ... and next to t2^3, t2 = min(1.5 d2 / n3, sqrt(6 d2 / w4)) = t (d2 = w4 t^2 / 6)
+            d2 = w4 * t * t / 6.0
+            cases.append((b, d2, -1.5 * d2 / (1e3 * t), w4))      # t1 = 31.6 t > t2
+    return cases
+
+
+@pytest.mark.parametrize("b, d2, d3, w4", _near_cube_cases())
+def test_lift_window_near_its_cube_root_margins(b, d2, d3, w4):
+    assert lift_window(b, d2, d3, w4) == _lift_window_reference(b, d2, d3, w4)

@@ -204,3 +204,62 @@ def test_column_searches_equal_kernel_flight_with_their_iteration_counts(max_ite
         assert sum(e == BUDGET for e, _, _ in want) >= 4      # the budget path was taken
     if max_iter > 1:
         assert sum(c[C_ITERATIONS] for _, _, c in want) > 2 * columns.LANES
+
+
+@pytest.mark.parametrize("max_events", [20_000, 3])
+def test_chained_impacts_equal_the_toss_loop_with_every_counter(max_events):
+    # the impacts columns._pass takes in the columns (chain 1.0, as the batch runs them),
+    # driven the way lanes._chunk drives them: each toss ends with kernel.toss's outcome,
+    # final state and every counter (C_ITERATIONS and C_EVENTS too, which wait in the
+    # columns between resolves); max_events 3: the budget stops the chain and truncates
+    from coin_env.physics import columns
+    from coin_env.physics.codes import NOT_FIXED
+    from coin_env.physics.params import P_BETA
+    params = _params(Coin(0.04, 0.4))
+    rng = np.random.default_rng(13)
+    n = columns.LANES
+    states, counters = np.empty((n, N_STATE)), np.zeros((n, N_COUNTERS), np.int64)
+    want = []
+    for j in range(n):
+        kernel.init_state(states[j], counters[j], 30.0, 0.0, rng.uniform(0.0, 2.0 * math.pi), 0.0)
+        s, c = states[j].copy(), counters[j].copy()
+        want.append((kernel.toss(s, c, params, max_events, np.empty((0, kernel.N_LOG)))[0], s, c))
+    col = columns.new_columns()
+    rows = col.reshape(columns.N_ROWS, n)
+    got = [None] * n
+    for j in range(n):
+        assert lanes._to_flight(states[j], counters[j], params, max_events, 0, 0, 0) == NOT_FIXED
+        columns.begin_search(col, j, states[j], counters[j], params, 0)
+    chained = 0
+    for _ in range(100_000):
+        if all(g is not None for g in got):
+            break
+        before = rows[columns.F_EVENTS].copy()
+        columns.search_pass(col, params, 1.0, float(max_events))
+        chained += int(np.sum(rows[columns.F_EVENTS] - before))
+        for lane in range(n):
+            if got[lane] is not None or not columns.needs_resolve(col, lane):
+                continue
+            state, cnt = states[lane], counters[lane]
+            event = columns.resolve(col, lane, state, cnt, params, 0, 0, 0)
+            if event == kernel.CONTINUE:
+                continue
+            res = kernel.toss_result(event, state, params[P_BETA])
+            if res == NOT_FIXED:
+                res = lanes._to_flight(state, cnt, params, max_events, 0, 0, 0)
+                if res == NOT_FIXED:
+                    columns.begin_search(col, lane, state, cnt, params, 0)
+                    continue
+            got[lane] = res
+            columns.end_search(col, lane)
+    for lane in range(n):
+        res, s, c = want[lane]
+        assert got[lane] == res
+        assert states[lane].tobytes() == s.tobytes()
+        assert np.array_equal(counters[lane], c)
+    n_events = sum(int(c[0]) for _, _, c in want)
+    if max_events > 100:
+        assert chained > n_events // 2             # most events were impacts chained
+    else:
+        assert sum(r == TRUNCATED for r, _, _ in want) > n // 2
+        assert chained > 0
