@@ -48,7 +48,8 @@ import numpy as np
 from numba import literal_unroll, njit
 
 from .codes import BUDGET
-from .flight import corner_geometry, drop_to_unit_height, flown, sincos, unit_speed
+from .flight import (corner_geometry, corner_signs, drop_to_unit_height, flown, sincos,
+                     unit_speed)
 from .impact import energy_of, impulsed
 from .kernel import (CONTINUE, N_PROBE, Q_CONTACT, Q_COS, Q_LIFT, Q_SIN, Q_STEP, flight_begin,
                      flight_resolve, lift_steps, probe_corners, rest_speed, rises_past_unit)
@@ -113,11 +114,10 @@ def _pass(col, sinb, cosb, tol, max_iter, chain=0.0, k2=0.0, gamma=0.0, slide_to
         # arguments) where they are what the iteration does: no corner in contact
         lifts = col[_at(F_PROBE + Q_LIFT, lane)]
         if lifts > 0.0 and col[_at(F_PROBE + Q_CONTACT, lane)] == 0.0:
-            om = col[_at(F_OMEGA, lane)]
             col[_at(F_LIFTED, lane)] = lift_steps(
                 int(lifts), col[_at(F_PROBE + Q_STEP, lane)], col[_at(F_Z, lane)],
-                col[_at(F_V, lane)], om, col[_at(F_PROBE + Q_SIN, lane)],
-                col[_at(F_PROBE + Q_COS, lane)], sinb, cosb, 0.5 * (1.0 + om * om))
+                col[_at(F_V, lane)], col[_at(F_OMEGA, lane)], col[_at(F_PROBE + Q_SIN, lane)],
+                col[_at(F_PROBE + Q_COS, lane)], sinb, cosb)
     for lane in range(LANES):
         t, z, v = col[_at(F_T, lane)], col[_at(F_Z, lane)], col[_at(F_V, lane)]
         th, om = col[_at(F_THETA, lane)], col[_at(F_OMEGA, lane)]
@@ -126,7 +126,8 @@ def _pass(col, sinb, cosb, tol, max_iter, chain=0.0, k2=0.0, gamma=0.0, slide_to
         lifted = col[_at(F_LIFTED, lane)]         # loaded for every lane: a select, no branch
         step = lifted if col[_at(F_PROBE + Q_LIFT, lane)] > 0.0 else step
         live, vrest = col[_at(F_LIVE, lane)], col[_at(F_VREST, lane)]
-        keep = (z <= 1.0) & (iters < max_iter) & (live > 0.0) & (mask == 0.0)
+        runs = (z <= 1.0) & (iters < max_iter) & (live > 0.0)     # flight_resolve goes on
+        keep = runs & (mask == 0.0)
         # the excursion (kernel.rises_past_unit): flight.drop_to_unit_height from below,
         # unit_crossing's rising form t = V + r (V > 0), to Z = 1 and V = -r
         rise = rises_past_unit(z, v, step)
@@ -136,11 +137,10 @@ def _pass(col, sinb, cosb, tol, max_iter, chain=0.0, k2=0.0, gamma=0.0, slide_to
         v1 = -r if rise else v1
         # an impact chained in the columns (_impact)
         events, corner = col[_at(F_EVENTS, lane)], col[_at(F_CORNER, lane)]
-        go, vi, omi, vrest1, hit = _impact(z, v, om, col[_at(F_PROBE + Q_SIN, lane)],
-                                           col[_at(F_PROBE + Q_COS, lane)], mask, vrest,
-                                           sinb, cosb, k2, gamma, slide_tol)
-        take = (go & (chain > 0.0) & (live > 0.0) & (z <= 1.0) & (iters < max_iter)
-                & (events < max_events))
+        alone, vi, omi, vrest1, hit = _impact(z, v, om, col[_at(F_PROBE + Q_SIN, lane)],
+                                              col[_at(F_PROBE + Q_COS, lane)], mask, vrest,
+                                              sinb, cosb, k2, gamma, slide_tol)
+        take = runs & alone & (chain > 0.0) & (events < max_events)
         move = 1.0 if keep else 0.0
         go = 1.0 if take else 0.0
         col[_at(F_T, lane)] = t1 if keep else t
@@ -161,8 +161,8 @@ def _pass(col, sinb, cosb, tol, max_iter, chain=0.0, k2=0.0, gamma=0.0, slide_to
 @njit(cache=True, inline="always")
 def _impact(z, v, om, st, ct, mask, vrest, sinb, cosb, k2, gamma, slide_tol):
     """The impact of a lane's contact and the next search's u_rest, where they are the whole
-    of what ``resolve`` and the toss's loop would do: (1.0 if so else 0.0, V, omega, u_rest,
-    the corner). So: exactly one corner in contact (``mask``), approaching (U < -u_rest), and
+    of what ``resolve`` and the toss's loop would do: (True if so, V, omega, u_rest, the
+    corner). So: exactly one corner in contact (``mask``), approaching (U < -u_rest), and
     E >= 1 after the impact (the stop rule of Sec. II not met); ``_pass`` adds Z <= 1 and the
     iterations and events left. The functions the one-toss path calls for them:
     ``flight.corner_geometry`` and ``impact.impulsed`` (``flight_resolve``'s impact through
@@ -174,8 +174,7 @@ def _impact(z, v, om, st, ct, mask, vrest, sinb, cosb, k2, gamma, slide_tol):
     hit = 2.0 if mask == 4.0 else hit
     hit = 1.0 if mask == 2.0 else hit
     hit = 0.0 if mask == 1.0 else hit
-    j1 = 1.0 if hit >= 2.0 else -1.0                # flight.corner_signs, without branches
-    j2 = 1.0 if (hit == 1.0) | (hit == 3.0) else -1.0
+    j1, j2 = corner_signs(hit)
     _, y = corner_geometry(z, st, ct, sinb, cosb, j1, j2)
     u = v + y * om
     v1, om1 = impulsed(v, om, y, u, k2, gamma)      # restitution's constant law: gamma

@@ -245,8 +245,7 @@ def flight_resolve(state, counters, params, vrest, probe, law=0, friction=0, cus
         counters[C_SLIDES] += 1
         return SLIDE_START
     if probe[Q_LIFT] > 0.0:
-        step = lift_steps(int(probe[Q_LIFT]), step, z, v, om, st, ct, sinb, cosb,
-                           0.5 * (1.0 + om * om))
+        step = lift_steps(int(probe[Q_LIFT]), step, z, v, om, st, ct, sinb, cosb)
     if rises_past_unit(z, v, step):
         # the centre rises past Z = 1 before any corner can touch: no contact
         # until it is back at Z = 1 (Case 1, eq. 9, from below)
@@ -272,7 +271,7 @@ def rises_past_unit(z, v, step):
 
 
 @njit(cache=True)
-def lift_steps(lifts, step, z, v, om, st, ct, sinb, cosb, curv):
+def lift_steps(lifts, step, z, v, om, st, ct, sinb, cosb):
     """The Case-2 step with the lifting corners (bits of ``lifts``) included: each one's
     bound is max(next_root, lift_window) (``flight_resolve``).
 
@@ -284,6 +283,7 @@ def lift_steps(lifts, step, z, v, om, st, ct, sinb, cosb, curv):
     their pass (``columns._pass``), the one-toss path in ``flight_resolve``.
     """
     om2 = om * om
+    curv = 0.5 * (1.0 + om2)                                # eq. (8) bound
     w4 = om2 * om2
     out = step
     for c in range(4):

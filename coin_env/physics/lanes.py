@@ -118,7 +118,7 @@ def _chunk(lo, hi, z, v, theta, omega, params, max_events, outcomes, counts, fin
     """
     n_lanes = states.shape[0]
     beta = params[P_BETA]
-    # impacts chained in the columns (columns._chain_impact): the paper's stop rule and
+    # impacts chained in the columns (columns._impact): the paper's stop rule and
     # restitution, no friction, no simultaneous cusp
     chain = 1.0 if (stop == STOP_ENERGY and law == LAW_CONSTANT and not friction
                     and cusp != CUSP_SIMULTANEOUS) else 0.0
